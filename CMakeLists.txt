@@ -1,0 +1,31 @@
+cmake_minimum_required(VERSION 3.25)
+project(nvs LANGUAGES CXX VERSION 0.1.0)
+
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+# nvs and nvs-bench sit at the top of the build directory.
+set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
+
+option(NVS_BUILD_TESTS "Build the Catch2 test suite" ON)
+option(NVS_BUILD_BENCH "Build nvs-bench" ON)
+
+include(cmake/Warnings.cmake)
+include(cmake/Dependencies.cmake)
+include(cmake/Shaders.cmake)
+
+add_subdirectory(shaders)
+add_subdirectory(engine)
+add_subdirectory(kernels)
+add_subdirectory(trainer)
+if(NVS_BUILD_BENCH)
+  add_subdirectory(bench)
+endif()
+if(NVS_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()

@@ -1,0 +1,56 @@
+#pragma once
+// nvs-bench's harness: medians of repeated timings, results in the JSON schema of README.md.
+#include <nlohmann/json.hpp>
+
+#include <chrono>
+#include <functional>
+#include <optional>
+#include <regex>
+#include <string>
+#include <vector>
+
+#include "engine/context.hpp"
+
+namespace nvs::bench {
+
+struct Reference {
+  std::string name;
+  double median_ms;
+};
+
+struct Result {
+  std::string name, pass, shape;
+  double median_ms = 0;
+  int runs = 0;
+  std::optional<double> gflops, gbps;
+  std::optional<Reference> reference;
+  nlohmann::json extra = nlohmann::json::object();  // further figures a benchmark reports
+};
+
+struct Options {
+  int runs = 7;
+  std::regex filter{".*"};
+};
+
+// Median milliseconds of `runs` calls of `fn` after one warm-up call.
+double median_ms(int runs, const std::function<void()>& fn);
+
+class Suite {
+ public:
+  Suite(Context& ctx, Options opts) : ctx_(ctx), opts_(std::move(opts)) {}
+  Context& context() { return ctx_; }
+  const Options& options() const { return opts_; }
+  bool wanted(const std::string& name, const std::string& pass) const;
+  void add(Result r);  // prints a line and keeps the result
+  nlohmann::json json() const;
+
+ private:
+  Context& ctx_;
+  Options opts_;
+  std::vector<Result> results_;
+};
+
+// Each file of benchmarks registers one function.
+void engine_benchmarks(Suite& s);
+
+}  // namespace nvs::bench

@@ -1,0 +1,43 @@
+#include "error.hpp"
+
+namespace nvs {
+
+const char* vk_result_name(VkResult r) {
+  switch (r) {
+#define NVS_CASE(x) \
+  case x:           \
+    return #x;
+    NVS_CASE(VK_SUCCESS)
+    NVS_CASE(VK_NOT_READY)
+    NVS_CASE(VK_TIMEOUT)
+    NVS_CASE(VK_INCOMPLETE)
+    NVS_CASE(VK_ERROR_OUT_OF_HOST_MEMORY)
+    NVS_CASE(VK_ERROR_OUT_OF_DEVICE_MEMORY)
+    NVS_CASE(VK_ERROR_INITIALIZATION_FAILED)
+    NVS_CASE(VK_ERROR_DEVICE_LOST)
+    NVS_CASE(VK_ERROR_MEMORY_MAP_FAILED)
+    NVS_CASE(VK_ERROR_LAYER_NOT_PRESENT)
+    NVS_CASE(VK_ERROR_EXTENSION_NOT_PRESENT)
+    NVS_CASE(VK_ERROR_FEATURE_NOT_PRESENT)
+    NVS_CASE(VK_ERROR_INCOMPATIBLE_DRIVER)
+    NVS_CASE(VK_ERROR_TOO_MANY_OBJECTS)
+    NVS_CASE(VK_ERROR_FORMAT_NOT_SUPPORTED)
+    NVS_CASE(VK_ERROR_FRAGMENTED_POOL)
+    NVS_CASE(VK_ERROR_OUT_OF_POOL_MEMORY)
+    NVS_CASE(VK_ERROR_INVALID_EXTERNAL_HANDLE)
+    NVS_CASE(VK_ERROR_FRAGMENTATION)
+    NVS_CASE(VK_PIPELINE_COMPILE_REQUIRED)
+#undef NVS_CASE
+    default:
+      return "VK_ERROR_UNKNOWN";
+  }
+}
+
+VulkanError::VulkanError(const std::string& call, VkResult r)
+    : Error(call + " failed: " + vk_result_name(r) +
+            (r == VK_ERROR_DEVICE_LOST ? " (the device was lost; results of this run are gone)"
+             : r == VK_ERROR_OUT_OF_DEVICE_MEMORY ? " (device memory exhausted)"
+                                                  : "")),
+      result(r) {}
+
+}  // namespace nvs

@@ -1,0 +1,31 @@
+#pragma once
+// Every failure the engine reports is an nvs::Error whose message is one line that names the
+// call or the limit involved; the command line prints it and exits non-zero.
+#include <vulkan/vulkan.h>
+
+#include <stdexcept>
+#include <string>
+
+namespace nvs {
+
+struct Error : std::runtime_error {
+  using std::runtime_error::runtime_error;
+};
+
+// A Vulkan call that returned an error code; `result` lets callers tell device loss or
+// memory exhaustion from other failures.
+struct VulkanError : Error {
+  VulkanError(const std::string& call, VkResult r);
+  VkResult result;
+};
+
+const char* vk_result_name(VkResult r);
+
+// Throws VulkanError unless `r` is VK_SUCCESS (or another non-error status).
+inline void vk_check(VkResult r, const char* call) {
+  if (r < 0) throw VulkanError(call, r);
+}
+
+}  // namespace nvs
+
+#define NVS_VK(call) ::nvs::vk_check((call), #call)

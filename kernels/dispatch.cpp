@@ -1,0 +1,31 @@
+#include "dispatch.hpp"
+
+#include <cstring>
+
+#include "engine/error.hpp"
+#include "shader_registry.hpp"
+
+namespace nvs::kernels {
+
+const Pipeline& pipeline(Context& ctx, const std::string& shader, const std::string& name, std::vector<BindingKind> bindings,
+                         std::vector<uint32_t> spec, uint32_t push_bytes) {
+  return ctx.pipelines().get({name, shaders::spirv(shader), std::move(bindings), std::move(spec), push_bytes});
+}
+
+Grid grid_1d(Context& ctx, uint64_t invocations, uint32_t local) {
+  uint64_t groups = (invocations + local - 1) / local;
+  const uint64_t max_x = ctx.profile().max_workgroup_count[0];
+  if (groups <= max_x) return {uint32_t(std::max<uint64_t>(groups, 1)), 1};
+  uint64_t y = (groups + max_x - 1) / max_x;
+  return {uint32_t(max_x), uint32_t(y)};
+}
+
+uint32_t float_bits(float f) {
+  uint32_t u;
+  std::memcpy(&u, &f, 4);
+  return u;
+}
+
+void fail(const std::string& op, const std::string& what) { throw Error(op + ": " + what); }
+
+}  // namespace nvs::kernels

@@ -1,0 +1,86 @@
+#include "elementwise.hpp"
+
+#include "dispatch.hpp"
+
+namespace nvs::kernels {
+
+static constexpr uint32_t kLocal = 256;
+
+static void same_numel(const char* op, const Tensor& a, const Tensor& b) {
+  if (!a.defined() || !b.defined()) fail(op, "undefined tensor");
+  if (a.numel() != b.numel()) fail(op, "shapes " + shape_string(a.shape()) + " and " + shape_string(b.shape()) + " differ in size");
+}
+
+void fill(Recorder& rec, const Tensor& dst, float value) {
+  if (!dst.defined()) fail("fill", "undefined tensor");
+  Context& ctx = rec.context();
+  struct {
+    uint32_t n;
+    float value;
+  } push{uint32_t(dst.numel()), value};
+  auto g = grid_1d(ctx, dst.numel(), kLocal);
+  rec.dispatch(pipeline(ctx, "fill", "fill", {BindingKind::Storage}, {kLocal}, sizeof push), {out(dst)}, push, g.x, g.y);
+}
+
+void copy2d(Recorder& rec, const Tensor& src, const Tensor& dst, const Block2d& b) {
+  auto need = [](const Block2d& x, bool is_src) {
+    uint64_t rows = is_src ? x.src_rows : x.rows, cols = is_src ? x.src_cols : x.cols;
+    uint64_t ld = is_src ? x.src_ld : x.dst_ld, off = is_src ? x.src_off : x.dst_off;
+    return rows == 0 ? 0 : (rows - 1) * ld + off + cols;
+  };
+  if (b.src_rows > b.rows || b.src_cols > b.cols || b.cols > b.dst_ld || b.src_cols > b.src_ld)
+    fail("copy2d", "block does not fit its row lengths");
+  if (need(b, true) > uint64_t(src.numel()) || need(b, false) > uint64_t(dst.numel()))
+    fail("copy2d", "block reaches past a tensor (" + shape_string(src.shape()) + " -> " + shape_string(dst.shape()) + ")");
+  Context& ctx = rec.context();
+  auto g = grid_1d(ctx, uint64_t(b.rows) * b.cols, kLocal);
+  rec.dispatch(pipeline(ctx, "copy2d", "copy2d", {BindingKind::Storage, BindingKind::Storage}, {kLocal}, sizeof b),
+               {in(src), out(dst)}, b, g.x, g.y);
+}
+
+void copy(Recorder& rec, const Tensor& src, const Tensor& dst) {
+  same_numel("copy", src, dst);
+  uint32_t n = uint32_t(src.numel());
+  copy2d(rec, src, dst, {1, n, 1, n, n, n, 0, 0, 0.0f});
+}
+
+static void binary(Recorder& rec, const char* op, int code, float a, float b, const Tensor& x, const Tensor& y, const Tensor& z) {
+  same_numel(op, x, y);
+  same_numel(op, x, z);
+  Context& ctx = rec.context();
+  struct {
+    uint32_t n;
+    float a, b;
+  } push{uint32_t(x.numel()), a, b};
+  auto g = grid_1d(ctx, x.numel(), kLocal);
+  auto& p = pipeline(ctx, "eltwise", op, {BindingKind::Storage, BindingKind::Storage, BindingKind::Storage},
+                     {kLocal, uint32_t(code)}, sizeof push);
+  rec.dispatch(p, {in(x), in(y), out(z)}, push, g.x, g.y);
+}
+
+void add(Recorder& rec, const Tensor& x, const Tensor& y, const Tensor& z) { binary(rec, "add", 0, 1, 1, x, y, z); }
+void mul(Recorder& rec, const Tensor& x, const Tensor& y, const Tensor& z) { binary(rec, "mul", 1, 1, 0, x, y, z); }
+void axpy(Recorder& rec, float a, const Tensor& x, const Tensor& y) { binary(rec, "axpy", 0, a, 1, x, y, y); }
+
+void sum(Recorder& rec, const Tensor& x, const Tensor& result) {
+  if (!x.defined() || !result.defined()) fail("sum", "undefined tensor");
+  if (result.numel() != 1) fail("sum", "result must hold one element, not " + shape_string(result.shape()));
+  constexpr uint32_t kChunk = 64;
+  Context& ctx = rec.context();
+  auto& p = pipeline(ctx, "reduce_sum", "sum", {BindingKind::Storage, BindingKind::Storage}, {kLocal}, 8);
+  Tensor level = x;
+  uint64_t n = uint64_t(x.numel());
+  do {
+    uint64_t parts = (n + kChunk - 1) / kChunk;
+    Tensor next = parts == 1 ? result : Tensor::empty(ctx, {int64_t(parts)});
+    struct {
+      uint32_t n, chunk;
+    } push{uint32_t(n), kChunk};
+    auto g = grid_1d(ctx, parts, kLocal);
+    rec.dispatch(p, {in(level), out(next)}, push, g.x, g.y);
+    level = next;
+    n = parts;
+  } while (n > 1);
+}
+
+}  // namespace nvs::kernels

@@ -1,0 +1,5 @@
+# GLSL compute shaders, compiled to SPIR-V at build time and embedded (cmake/Shaders.cmake).
+nvs_embed_shaders(TARGET nvs_shaders INCLUDE_DIR ${CMAKE_CURRENT_SOURCE_DIR}
+  SOURCES
+    fill.comp copy2d.comp eltwise.comp reduce_sum.comp empty.comp fma_peak.comp
+    gemm_texel.comp gemm_tiled.comp)

@@ -1,0 +1,6 @@
+// C = alpha * op(A) op(B) + beta * C, row-major. op(A) is M x K, op(B) is K x N, C is M x N;
+// lda, ldb, ldc are the row lengths of A, B and C as stored.
+layout(push_constant) uniform Push {
+  int M, N, K, lda, ldb, ldc;
+  float alpha, beta;
+} p;

@@ -1,0 +1,23 @@
+#version 450
+#extension GL_GOOGLE_include_directive : require
+// One level of a sum reduction: out[i] = sum of in[i * chunk .. i * chunk + chunk), summed in
+// a fixed order, so the result is the same on every run and device. The host repeats levels
+// until one value is left.
+#include "common.glsl"
+layout(local_size_x_id = 0) in;
+layout(binding = 0) readonly buffer In { float src[]; };
+layout(binding = 1) writeonly buffer Out { float dst[]; };
+layout(push_constant) uniform Push { uint n, chunk; } p;
+void main() {
+  uint i = flat_index();
+  uint begin = i * p.chunk;
+  if (begin >= p.n) return;
+  uint end = min(begin + p.chunk, p.n);
+  // Four partial sums break the add dependency chain and shorten the rounding paths.
+  vec4 s = vec4(0);
+  uint j = begin;
+  for (; j + 4 <= end; j += 4) s += vec4(src[j], src[j + 1], src[j + 2], src[j + 3]);
+  float t = (s.x + s.y) + (s.z + s.w);
+  for (; j < end; ++j) t += src[j];
+  dst[i] = t;
+}

@@ -1,0 +1,17 @@
+#pragma once
+// The subcommands of `nvs`; each registers its options on the CLI11 app and runs when chosen.
+#include <CLI/CLI.hpp>
+
+#include <string>
+
+namespace nvs::cli {
+
+// Options every command shares.
+struct Common {
+  std::string device;  // --device N|NAME
+};
+
+void add_devices(CLI::App& app, Common& common);
+void add_selftest(CLI::App& app, Common& common);
+
+}  // namespace nvs::cli
