@@ -62,8 +62,9 @@ Context::Context(ContextOptions opts) : profiler_(opts.profile || env_flag("NVS_
 
   std::vector<const char*> exts;
   if (profile_.push_descriptors) exts.push_back(VK_KHR_PUSH_DESCRIPTOR_EXTENSION_NAME);
-  creation_feedback_ = profile_.api_version >= VK_API_VERSION_1_3 || has_extension(physical_, VK_EXT_PIPELINE_CREATION_FEEDBACK_EXTENSION_NAME);
-  if (creation_feedback_ && profile_.api_version < VK_API_VERSION_1_3) exts.push_back(VK_EXT_PIPELINE_CREATION_FEEDBACK_EXTENSION_NAME);
+  // The instance asks for Vulkan 1.2, so creation feedback (core in 1.3) comes as the extension.
+  creation_feedback_ = has_extension(physical_, VK_EXT_PIPELINE_CREATION_FEEDBACK_EXTENSION_NAME);
+  if (creation_feedback_) exts.push_back(VK_EXT_PIPELINE_CREATION_FEEDBACK_EXTENSION_NAME);
 
   float priority = 1.0f;
   VkDeviceQueueCreateInfo qci{VK_STRUCTURE_TYPE_DEVICE_QUEUE_CREATE_INFO};

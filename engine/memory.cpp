@@ -169,9 +169,10 @@ uint64_t Allocator::heap_bytes(MemoryKind kind) const {
   return mem_.memoryHeaps[mem_.memoryTypes[type].heapIndex].size;
 }
 
-Buffer::Buffer(Context& ctx, VkDeviceSize bytes, MemoryKind kind) : ctx_(ctx), size_(bytes) {
+// Sizes are rounded up to 16 bytes, so a texel view of whole vec4s always fits.
+Buffer::Buffer(Context& ctx, VkDeviceSize bytes, MemoryKind kind) : ctx_(ctx), size_(std::max<VkDeviceSize>((bytes + 15) / 16 * 16, 16)) {
   VkBufferCreateInfo ci{VK_STRUCTURE_TYPE_BUFFER_CREATE_INFO};
-  ci.size = std::max<VkDeviceSize>(bytes, 4);
+  ci.size = size_;
   ci.usage = VK_BUFFER_USAGE_STORAGE_BUFFER_BIT | VK_BUFFER_USAGE_UNIFORM_TEXEL_BUFFER_BIT |
              VK_BUFFER_USAGE_TRANSFER_SRC_BIT | VK_BUFFER_USAGE_TRANSFER_DST_BIT |
              VK_BUFFER_USAGE_VERTEX_BUFFER_BIT | VK_BUFFER_USAGE_INDEX_BUFFER_BIT;

@@ -1,5 +1,6 @@
 #include "dispatch.hpp"
 
+#include <algorithm>
 #include <cstring>
 
 #include "engine/error.hpp"
@@ -18,6 +19,14 @@ Grid grid_1d(Context& ctx, uint64_t invocations, uint32_t local) {
   if (groups <= max_x) return {uint32_t(std::max<uint64_t>(groups, 1)), 1};
   uint64_t y = (groups + max_x - 1) / max_x;
   return {uint32_t(max_x), uint32_t(y)};
+}
+
+AlignedArg aligned_arg(const Tensor& t, Access access, uint64_t align) {
+  BufferRange r = t.range();
+  const uint64_t start = r.offset / align * align;
+  // To the end of the tensor, whole 16-byte texels, never past the buffer.
+  const uint64_t end = std::min<uint64_t>((r.offset + r.size + 15) / 16 * 16, r.buffer->size());
+  return {{{r.buffer, start, end - start}, access}, uint32_t((r.offset - start) / 4)};
 }
 
 uint32_t float_bits(float f) {

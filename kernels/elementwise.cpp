@@ -6,6 +6,10 @@ namespace nvs::kernels {
 
 static constexpr uint32_t kLocal = 256;
 
+static AlignedArg bind(Context& ctx, const Tensor& t, Access a) {
+  return aligned_arg(t, a, ctx.profile().min_storage_offset_alignment);
+}
+
 static void same_numel(const char* op, const Tensor& a, const Tensor& b) {
   if (!a.defined() || !b.defined()) fail(op, "undefined tensor");
   if (a.numel() != b.numel()) fail(op, "shapes " + shape_string(a.shape()) + " and " + shape_string(b.shape()) + " differ in size");
@@ -14,12 +18,14 @@ static void same_numel(const char* op, const Tensor& a, const Tensor& b) {
 void fill(Recorder& rec, const Tensor& dst, float value) {
   if (!dst.defined()) fail("fill", "undefined tensor");
   Context& ctx = rec.context();
+  AlignedArg d = bind(ctx, dst, Access::Write);
   struct {
     uint32_t n;
     float value;
-  } push{uint32_t(dst.numel()), value};
+    uint32_t off;
+  } push{uint32_t(dst.numel()), value, d.offset};
   auto g = grid_1d(ctx, dst.numel(), kLocal);
-  rec.dispatch(pipeline(ctx, "fill", "fill", {BindingKind::Storage}, {kLocal}, sizeof push), {out(dst)}, push, g.x, g.y);
+  rec.dispatch(pipeline(ctx, "fill", "fill", {BindingKind::Storage}, {kLocal}, sizeof push), {d.arg}, push, g.x, g.y);
 }
 
 void copy2d(Recorder& rec, const Tensor& src, const Tensor& dst, const Block2d& b) {
@@ -33,9 +39,13 @@ void copy2d(Recorder& rec, const Tensor& src, const Tensor& dst, const Block2d& 
   if (need(b, true) > uint64_t(src.numel()) || need(b, false) > uint64_t(dst.numel()))
     fail("copy2d", "block reaches past a tensor (" + shape_string(src.shape()) + " -> " + shape_string(dst.shape()) + ")");
   Context& ctx = rec.context();
+  AlignedArg s = bind(ctx, src, Access::Read), d = bind(ctx, dst, Access::Write);
+  Block2d push = b;
+  push.src_off += s.offset;
+  push.dst_off += d.offset;
   auto g = grid_1d(ctx, uint64_t(b.rows) * b.cols, kLocal);
-  rec.dispatch(pipeline(ctx, "copy2d", "copy2d", {BindingKind::Storage, BindingKind::Storage}, {kLocal}, sizeof b),
-               {in(src), out(dst)}, b, g.x, g.y);
+  rec.dispatch(pipeline(ctx, "copy2d", "copy2d", {BindingKind::Storage, BindingKind::Storage}, {kLocal}, sizeof push),
+               {s.arg, d.arg}, push, g.x, g.y);
 }
 
 void copy(Recorder& rec, const Tensor& src, const Tensor& dst) {
@@ -48,14 +58,16 @@ static void binary(Recorder& rec, const char* op, int code, float a, float b, co
   same_numel(op, x, y);
   same_numel(op, x, z);
   Context& ctx = rec.context();
+  AlignedArg bx = bind(ctx, x, Access::Read), by = bind(ctx, y, Access::Read), bz = bind(ctx, z, Access::Write);
   struct {
     uint32_t n;
     float a, b;
-  } push{uint32_t(x.numel()), a, b};
+    uint32_t xo, yo, zo;
+  } push{uint32_t(x.numel()), a, b, bx.offset, by.offset, bz.offset};
   auto g = grid_1d(ctx, x.numel(), kLocal);
   auto& p = pipeline(ctx, "eltwise", op, {BindingKind::Storage, BindingKind::Storage, BindingKind::Storage},
                      {kLocal, uint32_t(code)}, sizeof push);
-  rec.dispatch(p, {in(x), in(y), out(z)}, push, g.x, g.y);
+  rec.dispatch(p, {bx.arg, by.arg, bz.arg}, push, g.x, g.y);
 }
 
 void add(Recorder& rec, const Tensor& x, const Tensor& y, const Tensor& z) { binary(rec, "add", 0, 1, 1, x, y, z); }
@@ -67,17 +79,18 @@ void sum(Recorder& rec, const Tensor& x, const Tensor& result) {
   if (result.numel() != 1) fail("sum", "result must hold one element, not " + shape_string(result.shape()));
   constexpr uint32_t kChunk = 64;
   Context& ctx = rec.context();
-  auto& p = pipeline(ctx, "reduce_sum", "sum", {BindingKind::Storage, BindingKind::Storage}, {kLocal}, 8);
+  auto& p = pipeline(ctx, "reduce_sum", "sum", {BindingKind::Storage, BindingKind::Storage}, {kLocal}, 16);
   Tensor level = x;
   uint64_t n = uint64_t(x.numel());
   do {
     uint64_t parts = (n + kChunk - 1) / kChunk;
     Tensor next = parts == 1 ? result : Tensor::empty(ctx, {int64_t(parts)});
+    AlignedArg src = bind(ctx, level, Access::Read), dst = bind(ctx, next, Access::Write);
     struct {
-      uint32_t n, chunk;
-    } push{uint32_t(n), kChunk};
+      uint32_t n, chunk, src_off, dst_off;
+    } push{uint32_t(n), kChunk, src.offset, dst.offset};
     auto g = grid_1d(ctx, parts, kLocal);
-    rec.dispatch(p, {in(level), out(next)}, push, g.x, g.y);
+    rec.dispatch(p, {src.arg, dst.arg}, push, g.x, g.y);
     level = next;
     n = parts;
   } while (n > 1);

@@ -18,14 +18,14 @@ const char* gemm_variant_name(GemmVariant v) {
 struct GemmPush {
   int32_t M, N, K, lda, ldb, ldc;
   float alpha, beta;
+  int32_t a_off, b_off, c_off;
 };
 
 // The texel variant reads rows as vec4: an operand whose rows are not a multiple of 4 floats,
-// or whose start is not 16-byte aligned, is first copied into a zero-padded scratch matrix.
+// or whose start is not on a 16-byte boundary, is first copied into a zero-padded matrix.
 static Tensor texel_ready(Recorder& rec, const Tensor& t) {
   const int64_t rows = t.size(0), cols = t.size(1);
-  const uint64_t align = std::max<uint64_t>(16, rec.context().profile().min_texel_offset_alignment);
-  if (cols % 4 == 0 && t.byte_offset() % align == 0) return t;
+  if (cols % 4 == 0 && t.byte_offset() % 16 == 0) return t;
   const int64_t ld = (cols + 3) / 4 * 4;
   Tensor padded = Tensor::empty(rec.context(), {rows, ld});
   copy2d(rec, t, padded,
@@ -49,20 +49,26 @@ void gemm(Recorder& rec, bool ta, bool tb, float alpha, const Tensor& A, const T
   Context& ctx = rec.context();
   if (variant == GemmVariant::Auto) variant = gemm_variant_for(ctx.profile());
   const uint32_t ta_u = ta ? 1 : 0, tb_u = tb ? 1 : 0;
+  const uint64_t salign = ctx.profile().min_storage_offset_alignment;
   if (variant == GemmVariant::Texel) {
     Tensor a = texel_ready(rec, A), b = texel_ready(rec, B);
-    GemmPush push{int32_t(M), int32_t(N), int32_t(K), int32_t(a.size(1)), int32_t(b.size(1)), int32_t(N), alpha, beta};
+    const uint64_t talign = ctx.profile().min_texel_offset_alignment;
+    AlignedArg ga = aligned_arg(a, Access::Read, talign), gb = aligned_arg(b, Access::Read, talign), gc = aligned_arg(C, Access::ReadWrite, salign);
+    GemmPush push{int32_t(M), int32_t(N), int32_t(K), int32_t(a.size(1)), int32_t(b.size(1)), int32_t(N), alpha, beta,
+                  int32_t(ga.offset), int32_t(gb.offset), int32_t(gc.offset)};
     // 8 lanes along N fill lavapipe's 8-wide SIMD; 4 x 8 invocations, each 32 x 16 of C.
     constexpr uint32_t WX = 8, WY = 4, TM = 32, TN = 16;
     auto& p = pipeline(ctx, "gemm_texel", "gemm_texel", {BindingKind::Texel, BindingKind::Texel, BindingKind::Storage},
                        {WX, WY, ta_u, tb_u, TM, TN / 4}, sizeof push);
-    rec.dispatch(p, {in(a), in(b), inout(C)}, push, uint32_t((N + WX * TN - 1) / (WX * TN)), uint32_t((M + WY * TM - 1) / (WY * TM)));
+    rec.dispatch(p, {ga.arg, gb.arg, gc.arg}, push, uint32_t((N + WX * TN - 1) / (WX * TN)), uint32_t((M + WY * TM - 1) / (WY * TM)));
   } else {
-    GemmPush push{int32_t(M), int32_t(N), int32_t(K), int32_t(A.size(1)), int32_t(B.size(1)), int32_t(N), alpha, beta};
+    AlignedArg ga = aligned_arg(A, Access::Read, salign), gb = aligned_arg(B, Access::Read, salign), gc = aligned_arg(C, Access::ReadWrite, salign);
+    GemmPush push{int32_t(M), int32_t(N), int32_t(K), int32_t(A.size(1)), int32_t(B.size(1)), int32_t(N), alpha, beta,
+                  int32_t(ga.offset), int32_t(gb.offset), int32_t(gc.offset)};
     constexpr uint32_t WX = 16, WY = 16, BM = 64, BN = 64, BK = 16;
     auto& p = pipeline(ctx, "gemm_tiled", "gemm_tiled", {BindingKind::Storage, BindingKind::Storage, BindingKind::Storage},
                        {WX, WY, ta_u, tb_u, BM, BN, BK}, sizeof push);
-    rec.dispatch(p, {in(A), in(B), inout(C)}, push, uint32_t((N + BN - 1) / BN), uint32_t((M + BM - 1) / BM));
+    rec.dispatch(p, {ga.arg, gb.arg, gc.arg}, push, uint32_t((N + BN - 1) / BN), uint32_t((M + BM - 1) / BM));
   }
 }
 

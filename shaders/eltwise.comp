@@ -9,9 +9,10 @@ layout(constant_id = 1) const int OP = 0;
 layout(binding = 0) readonly buffer X { float x[]; };
 layout(binding = 1) readonly buffer Y { float y[]; };
 layout(binding = 2) writeonly buffer Z { float z[]; };
-layout(push_constant) uniform Push { uint n; float a, b; } p;
+layout(push_constant) uniform Push { uint n; float a, b; uint xo, yo, zo; } p;  // element offsets
 void main() {
   uint i = flat_index();
   if (i >= p.n) return;
-  z[i] = OP == 0 ? fma(p.a, x[i], p.b * y[i]) : p.a * x[i] * y[i];
+  float xv = x[p.xo + i], yv = y[p.yo + i];
+  z[p.zo + i] = OP == 0 ? fma(p.a, xv, p.b * yv) : p.a * xv * yv;
 }

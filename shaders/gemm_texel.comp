@@ -3,7 +3,7 @@
 // GEMM for CPU Vulkan devices (lavapipe). Each invocation owns a TM x 4TG block of C; A and
 // B are read as vec4 through uniform texel buffers, which lavapipe loads on a vectorised path (storage-buffer loads are scalarised per lane), and there is no shared
 // memory or barrier, which cost more than they save there. DESIGN.md section 3.
-// Needs lda and ldb multiples of 4 with 16-byte aligned views (the host pads if not); any
+// Needs lda, ldb, a_off and b_off multiples of 4 (the host pads operands that are not); any
 // M, N, K. Lanes of a subgroup run along N so their B reads are contiguous.
 #include "common.glsl"
 #include "gemm_push.glsl"
@@ -20,9 +20,9 @@ layout(binding = 2) buffer Cbuf { float C[]; };
 layout(constant_id = 4) const int TM = 32;  // a multiple of 4
 layout(constant_id = 5) const int TG = 4;
 
-int a_texel(int t, int k, int s, int arow[TM], int acol[TM / 4], int lda4) {
-  return TRANS_A ? min(k + t / (TM / 4), p.K - 1) * lda4 + acol[t % (TM / 4)] : arow[t] + s;
-}
+// The texel index of A texel t of step s (k = 4 s); a macro, as arrays passed to functions
+// come out of glslang as invalid SPIR-V once their sizes are specialization constants.
+#define A_TEXEL(t) (p.a_off / 4 + (TRANS_A ? min(k + (t) / (TM / 4), p.K - 1) * lda4 + acol[(t) % (TM / 4)] : arow[t] + s))
 
 void main() {
   const int lx = int(gl_LocalInvocationID.x), ly = int(gl_LocalInvocationID.y);
@@ -57,7 +57,7 @@ void main() {
     // The TM A texels of this step: row t's (k..k+3) without TRANS_A; with it, row
     // k + t / (TM / 4) of the stored K x M matrix, columns m0 + 4 (t % (TM / 4)) .. + 3.
     vec4 at[TM];
-    [[unroll]] for (int t = 0; t < TM; ++t) at[t] = texelFetch(A, a_texel(t, k, s, arow, acol, lda4));
+    [[unroll]] for (int t = 0; t < TM; ++t) at[t] = texelFetch(A, A_TEXEL(t));
     if (!TRANS_A) {
       [[unroll]] for (int i = 0; i < TM; ++i) a[i] = at[i];
     } else {
@@ -72,11 +72,11 @@ void main() {
     if (!TRANS_B) {
       [[unroll]] for (int c = 0; c < 4; ++c) {
         const int kr = min(k + c, p.K - 1) * ldb4;
-        [[unroll]] for (int g = 0; g < TG; ++g) b[c][g] = texelFetch(B, kr + bcol[g]);
+        [[unroll]] for (int g = 0; g < TG; ++g) b[c][g] = texelFetch(B, p.b_off / 4 + kr + bcol[g]);
       }
     } else {
       [[unroll]] for (int g = 0; g < TG; ++g)[[unroll]] for (int q = 0; q < 4; ++q) {
-        vec4 t = texelFetch(B, brow[g][q] + s);
+        vec4 t = texelFetch(B, p.b_off / 4 + brow[g][q] + s);
         b[0][g][q] = t.x;
         b[1][g][q] = t.y;
         b[2][g][q] = t.z;
@@ -103,7 +103,7 @@ void main() {
     [[unroll]] for (int g = 0; g < TG; ++g)[[unroll]] for (int q = 0; q < 4; ++q) {
       const int n = ncol[g] + q;
       if (n < p.N) {
-        const int idx = m * p.ldc + n;
+        const int idx = p.c_off + m * p.ldc + n;
         const float prior = p.beta == 0.0 ? 0.0 : p.beta * C[idx];
         C[idx] = fma(p.alpha, acc[i][g][q], prior);
       }

@@ -2,7 +2,7 @@
 #extension GL_GOOGLE_include_directive : require
 // GEMM for GPUs: BM x BN tiles of C per workgroup, BK-deep slices of op(A) and op(B) staged in
 // shared memory, each invocation accumulating a (BM / WY) x (BN / WX) block in registers.
-// Any M, N, K, lda, ldb (loads are bounds-checked).
+// Any M, N, K, lda, ldb and offsets (loads are bounds-checked).
 #include "common.glsl"
 #include "gemm_push.glsl"
 layout(local_size_x_id = 0, local_size_y_id = 1) in;  // WX, WY
@@ -22,11 +22,11 @@ shared float Bs[BK][BN + 1];
 
 float load_a(int m, int k) {
   if (m >= p.M || k >= p.K) return 0.0;
-  return TRANS_A ? A[k * p.lda + m] : A[m * p.lda + k];
+  return A[p.a_off + (TRANS_A ? k * p.lda + m : m * p.lda + k)];
 }
 float load_b(int k, int n) {
   if (k >= p.K || n >= p.N) return 0.0;
-  return TRANS_B ? B[n * p.ldb + k] : B[k * p.ldb + n];
+  return B[p.b_off + (TRANS_B ? n * p.ldb + k : k * p.ldb + n)];
 }
 
 void main() {
@@ -60,7 +60,7 @@ void main() {
     [[unroll]] for (int j = 0; j < RN; ++j) {
       const int n = n0 + tx + j * WX;
       if (m < p.M && n < p.N) {
-        const int idx = m * p.ldc + n;
+        const int idx = p.c_off + m * p.ldc + n;
         const float prior = p.beta == 0.0 ? 0.0 : p.beta * C[idx];
         C[idx] = fma(p.alpha, acc[i][j], prior);
       }

@@ -7,17 +7,17 @@
 layout(local_size_x_id = 0) in;
 layout(binding = 0) readonly buffer In { float src[]; };
 layout(binding = 1) writeonly buffer Out { float dst[]; };
-layout(push_constant) uniform Push { uint n, chunk; } p;
+layout(push_constant) uniform Push { uint n, chunk, src_off, dst_off; } p;
 void main() {
   uint i = flat_index();
-  uint begin = i * p.chunk;
-  if (begin >= p.n) return;
-  uint end = min(begin + p.chunk, p.n);
+  if (i * p.chunk >= p.n) return;
+  uint begin = p.src_off + i * p.chunk;
+  uint end = p.src_off + min(i * p.chunk + p.chunk, p.n);
   // Four partial sums break the add dependency chain and shorten the rounding paths.
   vec4 s = vec4(0);
   uint j = begin;
   for (; j + 4 <= end; j += 4) s += vec4(src[j], src[j + 1], src[j + 2], src[j + 3]);
   float t = (s.x + s.y) + (s.z + s.w);
   for (; j < end; ++j) t += src[j];
-  dst[i] = t;
+  dst[p.dst_off + i] = t;
 }

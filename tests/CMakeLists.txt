@@ -1,1 +1,35 @@
+find_package(Catch2 2 REQUIRED)
+include(Catch)
 
+add_executable(nvs-tests
+  main.cpp
+  engine_device_test.cpp engine_memory_test.cpp engine_tensor_test.cpp engine_recorder_test.cpp
+  engine_pipeline_cache_test.cpp
+  kernels_elementwise_test.cpp kernels_gemm_test.cpp)
+target_link_libraries(nvs-tests PRIVATE nvs_kernels Catch2::Catch2 nvs_warnings)
+
+# Every test runs on the chosen device (lavapipe here and in CI) with the Khronos validation
+# layer on; any validation message fails the test. Pipeline caches go to the build tree.
+# Mesa's own shader cache stays shared even where a test points XDG_CACHE_HOME elsewhere, so
+# lavapipe compiles each shader once per build tree, not once per test.
+set(NVS_TEST_ENV "NVS_VALIDATION=1;XDG_CACHE_HOME=${CMAKE_BINARY_DIR}/test-cache;MESA_SHADER_CACHE_DIR=${CMAKE_BINARY_DIR}/test-cache/mesa")
+# lavapipe compiles a shader on its first dispatch (the register-blocked GEMM takes ~15 s per
+# variant); one selftest first fills the shared shader cache so the other tests do not each
+# compile the same shaders again.
+add_test(NAME warm_shader_cache COMMAND $<TARGET_FILE:nvs> selftest --size 64)
+set_tests_properties(warm_shader_cache PROPERTIES FIXTURES_SETUP shader_cache ENVIRONMENT "${NVS_TEST_ENV}")
+catch_discover_tests(nvs-tests PROPERTIES ENVIRONMENT "${NVS_TEST_ENV}" FIXTURES_REQUIRED shader_cache)
+
+# The command line, as a user runs it.
+set(CLI_CHECK ${CMAKE_CURRENT_SOURCE_DIR}/cli_check.sh)
+add_test(NAME cli.devices_json COMMAND ${CLI_CHECK} 0 "\"selected\": true" $<TARGET_FILE:nvs> devices --json)
+add_test(NAME cli.unknown_device COMMAND ${CLI_CHECK} 1 "^nvs: error: no Vulkan device matches 'no-such-gpu'" $<TARGET_FILE:nvs> devices --device no-such-gpu)
+add_test(NAME cli.unknown_device_index COMMAND ${CLI_CHECK} 1 "^nvs: error: no Vulkan device matches '42'" $<TARGET_FILE:nvs> selftest --device 42)
+add_test(NAME cli.unknown_flag COMMAND ${CLI_CHECK} 109 "--no-such-flag" $<TARGET_FILE:nvs> devices --no-such-flag)
+add_test(NAME cli.tensor_over_limit COMMAND ${CLI_CHECK} 1 "^nvs: error: kernel '[a-z_0-9]+': binding [0-9] is [0-9.]+ MiB, over this device's maxStorageBufferRange of 128.0 MiB" $<TARGET_FILE:nvs> selftest --size 6000)
+add_test(NAME cli.selftest_then_cache_hits COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli_cache_hits.sh $<TARGET_FILE:nvs>)
+add_test(NAME cli.unwritable_cache_dir COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli_unwritable_cache.sh $<TARGET_FILE:nvs>)
+add_test(NAME bench.json COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/bench_json.sh $<TARGET_FILE:nvs-bench>)
+set_tests_properties(cli.devices_json cli.unknown_device cli.unknown_device_index cli.unknown_flag cli.tensor_over_limit
+  cli.selftest_then_cache_hits cli.unwritable_cache_dir bench.json
+  PROPERTIES ENVIRONMENT "${NVS_TEST_ENV}" FIXTURES_REQUIRED shader_cache)

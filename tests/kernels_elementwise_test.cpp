@@ -1,0 +1,85 @@
+#include "engine/error.hpp"
+#include "engine/recorder.hpp"
+#include "kernels/elementwise.hpp"
+#include "kernels/reference.hpp"
+#include "support.hpp"
+
+using namespace nvs;
+
+static const int64_t kSizes[] = {1, 3, 255, 256, 257, 4099, 100000};
+
+TEST_CASE("fill and copy", "[kernels][elementwise]") {
+  Context& ctx = test::context();
+  for (int64_t n : kSizes) {
+    auto v = test::random_values(size_t(n), uint32_t(n));
+    Tensor src = Tensor::from(ctx, {n}, v), dst = Tensor::empty(ctx, {n}), f = Tensor::empty(ctx, {n});
+    Recorder rec(ctx);
+    kernels::copy(rec, src, dst);
+    kernels::fill(rec, f, -2.5f);
+    rec.run();
+    CHECK(dst.download() == v);
+    CHECK(f.download() == std::vector<float>(size_t(n), -2.5f));
+  }
+}
+
+TEST_CASE("copy2d pads and places blocks", "[kernels][elementwise]") {
+  Context& ctx = test::context();
+  // A 3 x 5 matrix into a 4 x 8 one at column 2, the rest set to 7.
+  std::vector<float> v(15);
+  for (size_t i = 0; i < v.size(); ++i) v[i] = float(i);
+  Tensor src = Tensor::from(ctx, {3, 5}, v), dst = Tensor::from(ctx, {4, 8}, std::vector<float>(32, -1));
+  Recorder rec(ctx);
+  kernels::copy2d(rec, src, dst, {4, 6, 3, 5, 5, 8, 0, 2, 7.0f});
+  rec.run();
+  auto d = dst.download();
+  for (int r = 0; r < 4; ++r)
+    for (int c = 0; c < 8; ++c) {
+      float want = c < 2 ? -1.0f : (r < 3 && c - 2 < 5) ? float(r * 5 + c - 2) : 7.0f;
+      INFO("r " << r << " c " << c);
+      CHECK(d[size_t(r * 8 + c)] == want);
+    }
+  CHECK_THROWS_WITH(kernels::copy2d(rec, src, dst, {4, 8, 3, 5, 5, 8, 0, 2, 0}), Catch::Contains("copy2d: block reaches past"));
+}
+
+TEST_CASE("add, mul and axpy against the CPU", "[kernels][elementwise]") {
+  Context& ctx = test::context();
+  for (int64_t n : kSizes) {
+    auto x = test::random_values(size_t(n), 1), y = test::random_values(size_t(n), 2);
+    Tensor X = Tensor::from(ctx, {n}, x), Y = Tensor::from(ctx, {n}, y), S = Tensor::empty(ctx, {n}), P = Tensor::empty(ctx, {n});
+    Recorder rec(ctx);
+    kernels::add(rec, X, Y, S);
+    kernels::mul(rec, X, Y, P);
+    kernels::axpy(rec, -0.75f, X, Y);
+    rec.run();
+    auto s = S.download(), p = P.download(), a = Y.download();
+    for (size_t i = 0; i < size_t(n); ++i) {
+      CHECK(s[i] == x[i] + y[i]);
+      CHECK(p[i] == x[i] * y[i]);
+      CHECK(a[i] == Approx(std::fma(-0.75f, x[i], y[i])).margin(1e-7));
+    }
+  }
+}
+
+TEST_CASE("sum against a double-precision CPU sum", "[kernels][elementwise]") {
+  Context& ctx = test::context();
+  for (int64_t n : {int64_t(1), int64_t(63), int64_t(64), int64_t(65), int64_t(4096), int64_t(1000003)}) {
+    auto x = test::random_values(size_t(n), uint32_t(n), 0, 1);
+    Tensor X = Tensor::from(ctx, {n}, x), S = Tensor::empty(ctx, {1});
+    Recorder rec(ctx);
+    kernels::sum(rec, X, S);
+    rec.run();
+    INFO("n = " << n);
+    CHECK(S.download()[0] == Approx(ref::sum(x)).epsilon(1e-6));
+  }
+}
+
+TEST_CASE("element-wise ops refuse mismatched shapes before recording", "[kernels][elementwise]") {
+  Context& ctx = test::context();
+  Tensor a = Tensor::empty(ctx, {10}), b = Tensor::empty(ctx, {11}), one = Tensor::empty(ctx, {1});
+  Recorder rec(ctx);
+  CHECK_THROWS_WITH(kernels::add(rec, a, b, a), Catch::Contains("add: shapes 10 and 11 differ"));
+  CHECK_THROWS_WITH(kernels::copy(rec, a, b), Catch::Contains("copy: shapes 10 and 11"));
+  CHECK_THROWS_WITH(kernels::sum(rec, a, b), Catch::Contains("sum: result must hold one element"));
+  CHECK_THROWS_WITH(kernels::fill(rec, Tensor(), 0), Catch::Contains("fill: undefined tensor"));
+  CHECK(rec.dispatches() == 0);
+}
