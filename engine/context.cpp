@@ -61,7 +61,8 @@ Context::Context(ContextOptions opts) : profiler_(opts.profile || env_flag("NVS_
   en.features.robustBufferAccess = VK_FALSE;
 
   std::vector<const char*> exts;
-  if (profile_.push_descriptors) exts.push_back(VK_KHR_PUSH_DESCRIPTOR_EXTENSION_NAME);
+  const bool push = opts.push_descriptors && profile_.push_descriptors;
+  if (push) exts.push_back(VK_KHR_PUSH_DESCRIPTOR_EXTENSION_NAME);
   // The instance asks for Vulkan 1.2, so creation feedback (core in 1.3) comes as the extension.
   creation_feedback_ = has_extension(physical_, VK_EXT_PIPELINE_CREATION_FEEDBACK_EXTENSION_NAME);
   if (creation_feedback_) exts.push_back(VK_EXT_PIPELINE_CREATION_FEEDBACK_EXTENSION_NAME);
@@ -78,7 +79,7 @@ Context::Context(ContextOptions opts) : profiler_(opts.profile || env_flag("NVS_
   dci.ppEnabledExtensionNames = exts.data();
   NVS_VK(vkCreateDevice(physical_, &dci, nullptr, &device_));
   vkGetDeviceQueue(device_, queue_family_, 0, &queue_);
-  if (profile_.push_descriptors)
+  if (push)
     push_descriptor_fn_ = reinterpret_cast<PFN_vkCmdPushDescriptorSetKHR>(vkGetDeviceProcAddr(device_, "vkCmdPushDescriptorSetKHR"));
 
   allocator_ = std::make_unique<Allocator>(physical_, device_, profile_);

@@ -24,6 +24,7 @@ struct ContextOptions {
   Validation validation = validation_from_env();
   bool profile = false;  // also switched on by NVS_PROFILE=1
   bool persistent_pipeline_cache = true;
+  bool push_descriptors = true;  // off: pooled descriptor sets even where push descriptors exist
   std::optional<std::filesystem::path> cache_dir;  // overrides $XDG_CACHE_HOME/nvs
 };
 

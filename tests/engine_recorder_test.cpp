@@ -81,3 +81,19 @@ TEST_CASE("a recorder is reusable and keeps temporaries alive until its work is 
     CHECK(out.download()[0] == float(777 * round));
   }
 }
+
+TEST_CASE("pooled descriptor sets work where push descriptors are not used", "[engine][recorder]") {
+  ContextOptions o;
+  o.push_descriptors = false;
+  Context ctx(o);
+  REQUIRE(!ctx.push_descriptors());
+  Tensor x = Tensor::from(ctx, {300}, std::vector<float>(300, 1.0f)), s = Tensor::empty(ctx, {1});
+  Recorder rec(ctx);
+  for (int round = 0; round < 2; ++round) {  // more sets than one pool holds, then a reset
+    for (int i = 0; i < 700; ++i) kernels::axpy(rec, 1.0f, x, x);
+    kernels::fill(rec, x, 1.0f);
+    kernels::sum(rec, x, s);
+    rec.run();
+    CHECK(s.download()[0] == 300.0f);
+  }
+}
