@@ -154,8 +154,8 @@ uint32_t choose_device(const std::vector<DeviceProfile>& devices, const std::str
     return best->index;
   }
   const DeviceProfile* match = nullptr;
-  if (std::all_of(choice.begin(), choice.end(), ::isdigit)) {
-    unsigned long i = std::stoul(choice);
+  if (choice.size() <= 9 && std::all_of(choice.begin(), choice.end(), ::isdigit)) {
+    const unsigned long i = std::stoul(choice);
     for (auto& d : devices)
       if (d.index == i) match = &d;
   } else {

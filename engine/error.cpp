@@ -1,5 +1,7 @@
 #include "error.hpp"
 
+#include <cstdio>
+
 namespace nvs {
 
 const char* vk_result_name(VkResult r) {
@@ -31,6 +33,12 @@ const char* vk_result_name(VkResult r) {
     default:
       return "VK_ERROR_UNKNOWN";
   }
+}
+
+std::string mib(uint64_t bytes) {
+  char s[32];
+  std::snprintf(s, sizeof s, "%.1f MiB", double(bytes) / (1 << 20));
+  return s;
 }
 
 VulkanError::VulkanError(const std::string& call, VkResult r)

@@ -3,6 +3,7 @@
 // call or the limit involved; the command line prints it and exits non-zero.
 #include <vulkan/vulkan.h>
 
+#include <cstdint>
 #include <stdexcept>
 #include <string>
 
@@ -20,6 +21,7 @@ struct VulkanError : Error {
 };
 
 const char* vk_result_name(VkResult r);
+std::string mib(uint64_t bytes);  // "12.5 MiB", for messages that name sizes
 
 // Throws VulkanError unless `r` is VK_SUCCESS (or another non-error status).
 inline void vk_check(VkResult r, const char* call) {

@@ -8,12 +8,6 @@
 
 namespace nvs {
 
-static std::string mib(uint64_t bytes) {
-  char s[32];
-  std::snprintf(s, sizeof s, "%.1f MiB", double(bytes) / (1 << 20));
-  return s;
-}
-
 Allocator::Allocator(VkPhysicalDevice pd, VkDevice dev, const DeviceProfile& profile, VkDeviceSize block_size)
     : dev_(dev), block_size_(block_size), max_allocation_(profile.max_allocation_size), uma_(profile.uma) {
   vkGetPhysicalDeviceMemoryProperties(pd, &mem_);

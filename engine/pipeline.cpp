@@ -23,10 +23,14 @@ static uint64_t fnv1a(uint64_t h, const void* data, size_t n) {
   return h;
 }
 
-static uint64_t pipeline_key(const PipelineDesc& d) {
-  uint64_t h = 14695981039346656037ull;
+static constexpr uint64_t kFnvBasis = 14695981039346656037ull;
+
+uint64_t PipelineCache::key(const PipelineDesc& d) {
+  // Kernels ask for their pipeline on every dispatch: hash each embedded module once.
+  auto [it, fresh] = spirv_hashes_.try_emplace(d.spirv.data(), 0);
+  if (fresh) it->second = fnv1a(kFnvBasis, d.spirv.data(), d.spirv.size_bytes());
+  uint64_t h = it->second;
   h = fnv1a(h, d.name.data(), d.name.size());
-  h = fnv1a(h, d.spirv.data(), d.spirv.size_bytes());
   h = fnv1a(h, d.bindings.data(), d.bindings.size() * sizeof(BindingKind));
   h = fnv1a(h, d.spec.data(), d.spec.size() * sizeof(uint32_t));
   return fnv1a(h, &d.push_bytes, sizeof d.push_bytes);
@@ -170,7 +174,7 @@ PipelineCache::Stats PipelineCache::stats() const {
 
 const Pipeline& PipelineCache::get(const PipelineDesc& d) {
   std::lock_guard lock(mutex_);
-  uint64_t key = pipeline_key(d);
+  const uint64_t key = this->key(d);
   if (auto it = pipelines_.find(key); it != pipelines_.end()) {
     stats_.memory_hits++;
     return *it->second;

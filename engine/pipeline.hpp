@@ -62,7 +62,9 @@ class PipelineCache {
 
  private:
   void load();
+  uint64_t key(const PipelineDesc& d);
   Context& ctx_;
+  std::map<const uint32_t*, uint64_t> spirv_hashes_;
   std::optional<std::filesystem::path> file_;
   VkPipelineCache cache_ = VK_NULL_HANDLE;
   std::set<uint64_t> persisted_keys_;  // keys the cache file held when loaded

@@ -9,12 +9,6 @@ namespace nvs {
 
 static constexpr uint32_t kMaxTimedDispatches = 4096;
 
-static std::string mib(uint64_t bytes) {
-  char s[32];
-  std::snprintf(s, sizeof s, "%.1f MiB", double(bytes) / (1 << 20));
-  return s;
-}
-
 Recorder::Recorder(Context& ctx) : ctx_(ctx) {
   VkCommandPoolCreateInfo pci{VK_STRUCTURE_TYPE_COMMAND_POOL_CREATE_INFO};
   pci.flags = VK_COMMAND_POOL_CREATE_RESET_COMMAND_BUFFER_BIT;

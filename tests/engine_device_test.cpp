@@ -47,6 +47,7 @@ TEST_CASE("an unknown device or a missing feature is one clear error", "[engine]
   std::vector<DeviceProfile> d = {fake(0, "llvmpipe", DeviceType::Cpu)};
   CHECK_THROWS_WITH(choose_device(d, "7", {}), Catch::Contains("no Vulkan device matches '7'") && Catch::Contains("0: llvmpipe"));
   CHECK_THROWS_WITH(choose_device(d, "radeon", {}), Catch::Contains("no Vulkan device matches 'radeon'"));
+  CHECK_THROWS_WITH(choose_device(d, "99999999999999999999", {}), Catch::Contains("no Vulkan device matches"));
   CHECK_THROWS_WITH(choose_device({}, "", {}), Catch::Contains("no Vulkan device found"));
   Requirements coop;
   coop.cooperative_matrix = true;
