@@ -1,8 +1,9 @@
 #version 450
 #extension GL_GOOGLE_include_directive : require
 // GEMM for CPU Vulkan devices (lavapipe). Each invocation owns a TM x 4TG block of C; A and
-// B are read as vec4 through uniform texel buffers, which lavapipe loads on a vectorised path (storage-buffer loads are scalarised per lane), and there is no shared
-// memory or barrier, which cost more than they save there. DESIGN.md section 3.
+// B are read as vec4 through uniform texel buffers, which lavapipe loads on a vectorised path
+// (storage-buffer loads are scalarised per lane), and there is no shared memory or barrier,
+// which cost more than they save there. DESIGN.md section 3.
 // Needs lda, ldb, a_off and b_off multiples of 4 (the host pads operands that are not); any
 // M, N, K. Lanes of a subgroup run along N so their B reads are contiguous.
 #include "common.glsl"
