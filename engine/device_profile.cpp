@@ -67,7 +67,6 @@ DeviceProfile read_device_profile(VkPhysicalDevice pd, uint32_t index) {
   p.min_texel_offset_alignment = lim.minTexelBufferOffsetAlignment;
   p.max_shared_memory = lim.maxComputeSharedMemorySize;
   p.max_push_constants = lim.maxPushConstantsSize;
-  p.max_workgroup_invocations = lim.maxComputeWorkGroupInvocations;
   for (int i = 0; i < 3; ++i) p.max_workgroup_count[size_t(i)] = lim.maxComputeWorkGroupCount[i];
   p.fp16 = f12.shaderFloat16;
   p.int8 = f12.shaderInt8;

@@ -32,7 +32,6 @@ struct DeviceProfile {
   uint64_t min_texel_offset_alignment = 1;
   uint32_t max_shared_memory = 0;
   uint32_t max_push_constants = 0;
-  uint32_t max_workgroup_invocations = 0;
   std::array<uint32_t, 3> max_workgroup_count{};
   float timestamp_period = 0;  // nanoseconds per tick; 0 without timestamp support
   bool timestamps = false;

@@ -1,7 +1,6 @@
 #include "dispatch.hpp"
 
 #include <algorithm>
-#include <cstring>
 
 #include "engine/error.hpp"
 #include "shader_registry.hpp"
@@ -21,18 +20,14 @@ Grid grid_1d(Context& ctx, uint64_t invocations, uint32_t local) {
   return {uint32_t(max_x), uint32_t(y)};
 }
 
-AlignedArg aligned_arg(const Tensor& t, Access access, uint64_t align) {
+AlignedArg aligned_arg(const Tensor& t, Access access, BindingKind kind) {
+  const DeviceProfile& prof = t.context().profile();
+  const uint64_t align = kind == BindingKind::Texel ? prof.min_texel_offset_alignment : prof.min_storage_offset_alignment;
   BufferRange r = t.range();
   const uint64_t start = r.offset / align * align;
   // To the end of the tensor, whole 16-byte texels, never past the buffer.
   const uint64_t end = std::min<uint64_t>((r.offset + r.size + 15) / 16 * 16, r.buffer->size());
   return {{{r.buffer, start, end - start}, access}, uint32_t((r.offset - start) / 4)};
-}
-
-uint32_t float_bits(float f) {
-  uint32_t u;
-  std::memcpy(&u, &f, 4);
-  return u;
 }
 
 void fail(const std::string& op, const std::string& what) { throw Error(op + ": " + what); }

@@ -21,16 +21,14 @@ struct Grid {
 // Workgroups for `invocations` at `local` invocations per group (the shader uses flat_index()).
 Grid grid_1d(Context& ctx, uint64_t invocations, uint32_t local);
 
-// A binding of `t` that starts at its buffer offset rounded down to `align` bytes (the
-// device's offset alignment for that binding kind), for kernels that take the rest as an
-// element offset: views at any offset then bind without copies.
+// A binding of `t` that starts at its buffer offset rounded down to the device's offset
+// alignment for that kind of binding, for kernels that take the rest as an element offset:
+// views at any offset then bind without copies.
 struct AlignedArg {
   Arg arg;
   uint32_t offset;  // elements from the binding's start to the tensor's first element
 };
-AlignedArg aligned_arg(const Tensor& t, Access access, uint64_t align);
-
-uint32_t float_bits(float f);
+AlignedArg aligned_arg(const Tensor& t, Access access, BindingKind kind = BindingKind::Storage);
 // Throws nvs::Error "<op>: <what>" before anything is recorded.
 [[noreturn]] void fail(const std::string& op, const std::string& what);
 

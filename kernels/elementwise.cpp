@@ -6,10 +6,6 @@ namespace nvs::kernels {
 
 static constexpr uint32_t kLocal = 256;
 
-static AlignedArg bind(Context& ctx, const Tensor& t, Access a) {
-  return aligned_arg(t, a, ctx.profile().min_storage_offset_alignment);
-}
-
 static void same_numel(const char* op, const Tensor& a, const Tensor& b) {
   if (!a.defined() || !b.defined()) fail(op, "undefined tensor");
   if (a.numel() != b.numel()) fail(op, "shapes " + shape_string(a.shape()) + " and " + shape_string(b.shape()) + " differ in size");
@@ -18,7 +14,7 @@ static void same_numel(const char* op, const Tensor& a, const Tensor& b) {
 void fill(Recorder& rec, const Tensor& dst, float value) {
   if (!dst.defined()) fail("fill", "undefined tensor");
   Context& ctx = rec.context();
-  AlignedArg d = bind(ctx, dst, Access::Write);
+  AlignedArg d = aligned_arg(dst, Access::Write);
   struct {
     uint32_t n;
     float value;
@@ -39,7 +35,7 @@ void copy2d(Recorder& rec, const Tensor& src, const Tensor& dst, const Block2d& 
   if (need(b, true) > uint64_t(src.numel()) || need(b, false) > uint64_t(dst.numel()))
     fail("copy2d", "block reaches past a tensor (" + shape_string(src.shape()) + " -> " + shape_string(dst.shape()) + ")");
   Context& ctx = rec.context();
-  AlignedArg s = bind(ctx, src, Access::Read), d = bind(ctx, dst, Access::Write);
+  AlignedArg s = aligned_arg(src, Access::Read), d = aligned_arg(dst, Access::Write);
   Block2d push = b;
   push.src_off += s.offset;
   push.dst_off += d.offset;
@@ -58,7 +54,7 @@ static void binary(Recorder& rec, const char* op, int code, float a, float b, co
   same_numel(op, x, y);
   same_numel(op, x, z);
   Context& ctx = rec.context();
-  AlignedArg bx = bind(ctx, x, Access::Read), by = bind(ctx, y, Access::Read), bz = bind(ctx, z, Access::Write);
+  AlignedArg bx = aligned_arg(x, Access::Read), by = aligned_arg(y, Access::Read), bz = aligned_arg(z, Access::Write);
   struct {
     uint32_t n;
     float a, b;
@@ -85,7 +81,7 @@ void sum(Recorder& rec, const Tensor& x, const Tensor& result) {
   do {
     uint64_t parts = (n + kChunk - 1) / kChunk;
     Tensor next = parts == 1 ? result : Tensor::empty(ctx, {int64_t(parts)});
-    AlignedArg src = bind(ctx, level, Access::Read), dst = bind(ctx, next, Access::Write);
+    AlignedArg src = aligned_arg(level, Access::Read), dst = aligned_arg(next, Access::Write);
     struct {
       uint32_t n, chunk, src_off, dst_off;
     } push{uint32_t(n), kChunk, src.offset, dst.offset};

@@ -49,11 +49,10 @@ void gemm(Recorder& rec, bool ta, bool tb, float alpha, const Tensor& A, const T
   Context& ctx = rec.context();
   if (variant == GemmVariant::Auto) variant = gemm_variant_for(ctx.profile());
   const uint32_t ta_u = ta ? 1 : 0, tb_u = tb ? 1 : 0;
-  const uint64_t salign = ctx.profile().min_storage_offset_alignment;
   if (variant == GemmVariant::Texel) {
     Tensor a = texel_ready(rec, A), b = texel_ready(rec, B);
-    const uint64_t talign = ctx.profile().min_texel_offset_alignment;
-    AlignedArg ga = aligned_arg(a, Access::Read, talign), gb = aligned_arg(b, Access::Read, talign), gc = aligned_arg(C, Access::ReadWrite, salign);
+    AlignedArg ga = aligned_arg(a, Access::Read, BindingKind::Texel), gb = aligned_arg(b, Access::Read, BindingKind::Texel);
+    AlignedArg gc = aligned_arg(C, Access::ReadWrite);
     GemmPush push{int32_t(M), int32_t(N), int32_t(K), int32_t(a.size(1)), int32_t(b.size(1)), int32_t(N), alpha, beta,
                   int32_t(ga.offset), int32_t(gb.offset), int32_t(gc.offset)};
     // 8 lanes along N fill lavapipe's 8-wide SIMD; 4 x 8 invocations, each 32 x 16 of C.
@@ -62,7 +61,7 @@ void gemm(Recorder& rec, bool ta, bool tb, float alpha, const Tensor& A, const T
                        {WX, WY, ta_u, tb_u, TM, TN / 4}, sizeof push);
     rec.dispatch(p, {ga.arg, gb.arg, gc.arg}, push, uint32_t((N + WX * TN - 1) / (WX * TN)), uint32_t((M + WY * TM - 1) / (WY * TM)));
   } else {
-    AlignedArg ga = aligned_arg(A, Access::Read, salign), gb = aligned_arg(B, Access::Read, salign), gc = aligned_arg(C, Access::ReadWrite, salign);
+    AlignedArg ga = aligned_arg(A, Access::Read), gb = aligned_arg(B, Access::Read), gc = aligned_arg(C, Access::ReadWrite);
     GemmPush push{int32_t(M), int32_t(N), int32_t(K), int32_t(A.size(1)), int32_t(B.size(1)), int32_t(N), alpha, beta,
                   int32_t(ga.offset), int32_t(gb.offset), int32_t(gc.offset)};
     constexpr uint32_t WX = 16, WY = 16, BM = 64, BN = 64, BK = 16;
