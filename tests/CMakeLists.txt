@@ -4,9 +4,10 @@ include(Catch)
 add_executable(nvs-tests
   main.cpp
   engine_device_test.cpp engine_memory_test.cpp engine_tensor_test.cpp engine_recorder_test.cpp
-  engine_pipeline_cache_test.cpp
-  kernels_elementwise_test.cpp kernels_gemm_test.cpp)
+  engine_pipeline_cache_test.cpp engine_safetensors_test.cpp
+  kernels_elementwise_test.cpp kernels_gemm_test.cpp kernels_conv_test.cpp)
 target_link_libraries(nvs-tests PRIVATE nvs_kernels Catch2::Catch2 nvs_warnings)
+target_compile_definitions(nvs-tests PRIVATE NVS_REFERENCE_DIR="${CMAKE_SOURCE_DIR}/tests/reference")
 
 # Every test runs on the chosen device (lavapipe here and in CI) with the Khronos validation
 # layer on; any validation message fails the test. Pipeline caches go to the build tree.

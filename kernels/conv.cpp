@@ -1,0 +1,457 @@
+#include "conv.hpp"
+
+#include <algorithm>
+#include <bit>
+#include <numeric>
+
+#include "dispatch.hpp"
+#include "elementwise.hpp"
+#include "reduce.hpp"
+
+namespace nvs::kernels {
+
+ConvSpec ConvSpec::conv2d(int k, int s, int p, int d) { return {2, {1, k, k}, {1, s, s}, {0, p, p}, {1, d, d}, {0, 0, 0}, false}; }
+ConvSpec ConvSpec::conv3d(int k, int s, int p, int d) { return {3, {k, k, k}, {s, s, s}, {p, p, p}, {d, d, d}, {0, 0, 0}, false}; }
+ConvSpec ConvSpec::conv_transpose3d(int k, int s, int p, int op) {
+  return {3, {k, k, k}, {s, s, s}, {p, p, p}, {1, 1, 1}, {op, op, op}, true};
+}
+
+std::string ConvSpec::describe() const {
+  auto axes = [&](const std::array<int, 3>& a) {
+    std::string s;
+    for (int i = 3 - dims; i < 3; ++i) s += (s.empty() ? "" : ",") + std::to_string(a[i]);
+    return s;
+  };
+  std::string s = transposed ? "conv_transpose" : "conv";
+  s += std::to_string(dims) + "d k" + axes(kernel) + " s" + axes(stride) + " p" + axes(padding) + " d" + axes(dilation);
+  if (transposed) s += " op" + axes(output_padding);
+  return s;
+}
+
+namespace {
+
+using Axes = std::array<int64_t, 3>;  // z, y, x
+int64_t prod(const Axes& a) { return a[0] * a[1] * a[2]; }
+int64_t round4(int64_t v) { return (v + 3) / 4 * 4; }
+
+// Every pass is a pass of the "equivalent" (non-transposed) convolution: a transposed
+// convolution's forward is the backward-data of the convolution whose input is its output.
+struct Geometry {
+  int64_t batch, cin, cout;
+  Axes in, out, k, s, p, d;
+};
+
+struct RegridPush {
+  int32_t len, cs, channels, batch;
+  int32_t s[3], g[3], pad[3], extent[3];
+  int32_t src_b, src_c, src_z, src_y, src_x;
+  int32_t src_off, dst_off;
+};
+struct ConvPush {  // shaders/gemm_push.glsl with IMPLICIT
+  int32_t M, N, K, lda, ldb, ldc;
+  float alpha, beta;
+  int32_t a_off, b_off, c_off;
+  int32_t k_chunk, bias_off;
+  int32_t g3, g2, g1;
+  int32_t mul[3], add[3], lim[3];
+  int32_t om, ob, oz, oy, ox;
+};
+
+// One layout of an NCDHW tensor for the GEMM: zero-padded by `pad` in front, split into
+// `s` phases per axis, on a grid `g`; channel-major with the batch inside.
+struct Layout {
+  Axes s{1, 1, 1}, g{1, 1, 1}, pad{0, 0, 0}, extent{1, 1, 1};
+  int64_t channels = 0, batch = 0, cs = 0, len = 0;
+  bool shift4 = false;
+  int64_t g3() const { return prod(g); }
+  int64_t floats() const { return shift4 ? 4 * len : len; }
+  // Element offset of phase `ph` and grid offset t (per axis) in channel c.
+  int64_t offset(int64_t c, const Axes& ph, const Axes& t) const {
+    const int64_t phase = (ph[0] * s[1] + ph[1]) * s[2] + ph[2];
+    return c * cs + phase * batch * g3() + (t[0] * g[1] + t[1]) * g[2] + t[2];
+  }
+};
+
+// A GEMM of the implicit core: M x K weights (gathered into A, row length lda), B read at
+// table row starts, C through the grid map (or dense, split over K).
+struct Pass {
+  int64_t M = 0, N = 0, K = 0, lda = 0;
+  std::vector<int32_t> a_index;  // gather table for A (M x lda), -1 = 0
+  std::vector<int32_t> b_start;  // row (column with trans_b) starts of op(B), in elements
+  bool trans_b = false, grid = true;
+  int64_t split = 1, k_chunk = 0;
+  ConvPush push{};
+  Tensor a_index_t, b_start_t;
+};
+
+Tensor int_tensor(Context& ctx, const std::vector<int32_t>& v) {
+  std::vector<float> bits(std::max<size_t>(v.size(), 1));
+  for (size_t i = 0; i < v.size(); ++i) bits[i] = std::bit_cast<float>(v[i]);
+  return Tensor::from(ctx, {int64_t(bits.size())}, bits);
+}
+
+}  // namespace
+
+struct Conv::Impl {
+  Context& ctx;
+  ConvSpec spec;
+  Shape in_shape, out_shape, w_shape;
+  GemmVariant variant;
+  Geometry g;  // of the equivalent convolution
+  Layout x_layout, gy_phase_layout, gy_dense_layout;
+  Pass fwd, wgt;
+  std::vector<Pass> bwd;  // one per stride phase
+  bool bwd_zero_first = false;
+  Tensor scratch_x, scratch_gy, scratch_w, scratch_partial;
+
+  bool texel() const { return variant == GemmVariant::Texel; }
+  void plan();
+  void finish(Pass& pass, Layout& b_layout);
+  std::string shapes() const;
+  void check(const char* pass, const char* what, const Tensor& t, const Shape& want) const;
+
+  void regrid(Recorder& rec, const Layout& l, const Tensor& src, const Tensor& dst) const;
+  void run(Recorder& rec, const Pass& pass, const Tensor& w, const Tensor& b_operand, const Tensor& c, const Tensor& bias,
+           float beta) const;
+  void eq_forward(Recorder& rec, const Tensor& x, const Tensor& w, const Tensor& bias, const Tensor& y) const;
+  void eq_backward(Recorder& rec, const Tensor& gy, const Tensor& w, const Tensor& bias, const Tensor& gx) const;
+  void eq_weight(Recorder& rec, const Tensor& x, const Tensor& gy, const Tensor& gw, bool accumulate) const;
+};
+
+std::string Conv::Impl::shapes() const {
+  return spec.describe() + " on " + shape_string(in_shape) + " -> " + shape_string(out_shape);
+}
+
+void Conv::Impl::check(const char* pass, const char* what, const Tensor& t, const Shape& want) const {
+  if (!t.defined()) fail(std::string(spec.transposed ? "conv_transpose" : "conv") + " " + pass, std::string(what) + " is undefined");
+  if (t.shape() != want)
+    fail(std::string(spec.transposed ? "conv_transpose" : "conv") + " " + pass,
+         std::string(what) + " is " + shape_string(t.shape()) + ", expected " + shape_string(want) + " (" + shapes() + ")");
+}
+
+// The tables of all three passes, from the equivalent convolution's geometry.
+void Conv::Impl::plan() {
+  const Geometry& G = g;
+  const int64_t taps = prod(G.k);
+  auto tap_axes = [&](int64_t t) { return Axes{t / (G.k[1] * G.k[2]), t / G.k[2] % G.k[1], t % G.k[2]}; };
+
+  // Forward: out[o] = sum_k w[k] x[s o - p + d k]. With x padded by p and split by phase,
+  // element s o + d k is phase (d k) % s at grid point o + (d k) / s.
+  Layout& X = x_layout;
+  X.s = G.s, X.pad = G.p, X.extent = G.in, X.channels = G.cin, X.batch = G.batch, X.shift4 = texel();
+  for (int a = 0; a < 3; ++a) X.g[a] = (G.in[a] + 2 * G.p[a] + G.s[a] - 1) / G.s[a];
+  X.cs = prod(X.s) * X.batch * X.g3();
+  Axes tmax{};
+  for (int a = 0; a < 3; ++a) tmax[a] = G.d[a] * (G.k[a] - 1) / G.s[a];
+  X.len = round4(G.cin * X.cs + X.offset(0, {}, tmax) + 4);
+
+  fwd.M = G.cout, fwd.K = G.cin * taps, fwd.N = G.batch * X.g3(), fwd.lda = round4(fwd.K);
+  fwd.a_index.assign(size_t(fwd.M * fwd.lda), -1);
+  for (int64_t m = 0; m < fwd.M; ++m)
+    for (int64_t k = 0; k < fwd.K; ++k) fwd.a_index[size_t(m * fwd.lda + k)] = int32_t(m * fwd.K + k);
+  for (int64_t ci = 0; ci < G.cin; ++ci)
+    for (int64_t t = 0; t < taps; ++t) {
+      Axes ka = tap_axes(t), ph, off;
+      for (int a = 0; a < 3; ++a) ph[a] = G.d[a] * ka[a] % G.s[a], off[a] = G.d[a] * ka[a] / G.s[a];
+      fwd.b_start.push_back(int32_t(X.offset(ci, ph, off)));
+    }
+  fwd.push.g3 = int32_t(X.g3()), fwd.push.g2 = int32_t(X.g[1] * X.g[2]), fwd.push.g1 = int32_t(X.g[2]);
+  for (int a = 0; a < 3; ++a) fwd.push.mul[a] = 1, fwd.push.add[a] = 0, fwd.push.lim[a] = int32_t(G.out[a]);
+  fwd.push.om = int32_t(prod(G.out)), fwd.push.ob = int32_t(G.cout * prod(G.out));
+  fwd.push.oz = int32_t(G.out[1] * G.out[2]), fwd.push.oy = int32_t(G.out[2]), fwd.push.ox = 1;
+  wgt.b_start = fwd.b_start;  // the weight pass reads x at the same offsets (below)
+  finish(fwd, X);
+
+  // Backward-data: x[i] gets w[k] gy[o] where i + p = s o + d k. Per phase r of i + p the
+  // taps with (d k) % s == r contribute gy[j - t_k], j = (i + p) / s, t_k = (d k - r) / s:
+  // a stride-1 correlation of gy padded by max t_k in front, one per phase.
+  Layout& Y = gy_phase_layout;
+  Y.pad = tmax, Y.extent = G.out, Y.channels = G.cout, Y.batch = G.batch, Y.shift4 = texel();
+  for (int a = 0; a < 3; ++a) Y.g[a] = std::max(G.out[a], (G.in[a] - 1 + G.p[a]) / G.s[a] + 1) + tmax[a];
+  Y.cs = Y.batch * Y.g3();
+  Y.len = round4(G.cout * Y.cs + Y.offset(0, {}, tmax) + 4);
+  const int64_t phases = prod(G.s);
+  for (int64_t r = 0; r < phases; ++r) {
+    const Axes ra{r / (G.s[1] * G.s[2]), r / G.s[2] % G.s[1], r % G.s[2]};
+    std::vector<int64_t> ktaps;
+    for (int64_t t = 0; t < taps; ++t) {
+      Axes ka = tap_axes(t);
+      bool in_phase = true;
+      for (int a = 0; a < 3; ++a) in_phase = in_phase && G.d[a] * ka[a] % G.s[a] == ra[a];
+      if (in_phase) ktaps.push_back(t);
+    }
+    if (ktaps.empty()) {  // these inputs see no tap: their gradient is zero
+      bwd_zero_first = true;
+      continue;
+    }
+    Pass pass;
+    pass.M = G.cin, pass.K = G.cout * int64_t(ktaps.size()), pass.N = G.batch * Y.g3(), pass.lda = round4(pass.K);
+    pass.a_index.assign(size_t(pass.M * pass.lda), -1);
+    for (int64_t ci = 0; ci < G.cin; ++ci)
+      for (int64_t co = 0; co < G.cout; ++co)
+        for (size_t j = 0; j < ktaps.size(); ++j)
+          pass.a_index[size_t(ci * pass.lda + co * int64_t(ktaps.size()) + int64_t(j))] = int32_t((co * G.cin + ci) * taps + ktaps[j]);
+    for (int64_t co = 0; co < G.cout; ++co)
+      for (int64_t t : ktaps) {
+        Axes ka = tap_axes(t), off;
+        for (int a = 0; a < 3; ++a) off[a] = tmax[a] - (G.d[a] * ka[a] - ra[a]) / G.s[a];
+        pass.b_start.push_back(int32_t(Y.offset(co, {}, off)));
+      }
+    pass.push.g3 = int32_t(Y.g3()), pass.push.g2 = int32_t(Y.g[1] * Y.g[2]), pass.push.g1 = int32_t(Y.g[2]);
+    for (int a = 0; a < 3; ++a)
+      pass.push.mul[a] = int32_t(G.s[a]), pass.push.add[a] = int32_t(ra[a] - G.p[a]), pass.push.lim[a] = int32_t(G.in[a]);
+    pass.push.om = int32_t(prod(G.in)), pass.push.ob = int32_t(G.cin * prod(G.in));
+    pass.push.oz = int32_t(G.in[1] * G.in[2]), pass.push.oy = int32_t(G.in[2]), pass.push.ox = 1;
+    finish(pass, Y);
+    bwd.push_back(std::move(pass));
+  }
+
+  // Backward-weight: gw[co][ci, k] = sum over (b, o) of gy[b][co][o] x[b][ci][s o - p + d k]:
+  // K runs over the forward grid, gy laid out densely on it (zero off the outputs), and
+  // column (ci, k) of op(B) starts where the forward's row (ci, k) did.
+  Layout& D = gy_dense_layout;
+  D.g = X.g, D.extent = G.out, D.channels = G.cout, D.batch = G.batch;
+  D.cs = round4(G.batch * X.g3());
+  D.len = G.cout * D.cs;
+  wgt.M = G.cout, wgt.N = G.cin * taps, wgt.K = G.batch * X.g3(), wgt.lda = D.cs;
+  wgt.trans_b = true, wgt.grid = false;
+  // Split K over workgroups when the output alone would leave the device idle.
+  const int64_t bm = texel() ? 128 : 64, bn = texel() ? 128 : 64;
+  const int64_t groups = ((wgt.M + bm - 1) / bm) * ((wgt.N + bn - 1) / bn);
+  const int64_t want = ctx.profile().type == DeviceType::Cpu ? 16 : 256;
+  wgt.split = std::clamp<int64_t>((want + groups - 1) / groups, 1, std::max<int64_t>(1, wgt.K / 512));
+  wgt.k_chunk = ((wgt.K + wgt.split - 1) / wgt.split + 63) / 64 * 64;
+  wgt.split = (wgt.K + wgt.k_chunk - 1) / wgt.k_chunk;
+  finish(wgt, X);
+
+  scratch_x = Tensor::empty(ctx, {X.floats()});
+  scratch_gy = Tensor::empty(ctx, {std::max(Y.floats(), D.floats())});
+  int64_t wfloats = fwd.M * fwd.lda;
+  for (const Pass& p : bwd) wfloats = std::max(wfloats, p.M * p.lda);
+  scratch_w = Tensor::empty(ctx, {wfloats});
+  if (wgt.split > 1) scratch_partial = Tensor::empty(ctx, {wgt.split * wgt.M * wgt.N});
+}
+
+// Row starts in the unit the variant reads B in, the tables uploaded, the GEMM sizes pushed.
+void Conv::Impl::finish(Pass& pass, Layout& b_layout) {
+  for (int32_t& o : pass.b_start)
+    if (texel()) o = int32_t(o % 4 * (b_layout.len / 4) + o / 4);
+  for (int64_t v : {pass.M, pass.N, pass.K, pass.lda, int64_t(b_layout.floats())})
+    if (v > INT32_MAX / 2) fail(spec.describe(), "too large for 32-bit indexing (" + shapes() + ")");
+  pass.a_index_t = int_tensor(ctx, pass.a_index);
+  pass.b_start_t = int_tensor(ctx, pass.b_start);
+  pass.a_index.clear(), pass.b_start.clear();
+  ConvPush& p = pass.push;
+  p.M = int32_t(pass.M), p.N = int32_t(pass.N), p.K = int32_t(pass.K), p.lda = int32_t(pass.lda), p.ldb = 0;
+  p.ldc = int32_t(pass.N), p.alpha = 1.0f;
+  p.k_chunk = int32_t(pass.split > 1 ? pass.k_chunk : round4(pass.K) + 64);
+  if (!pass.grid) p.ob = int32_t(pass.M * pass.N);  // between split-K slices
+}
+
+void Conv::Impl::regrid(Recorder& rec, const Layout& l, const Tensor& src, const Tensor& dst) const {
+  AlignedArg s = aligned_arg(src, Access::Read), d = aligned_arg(dst, Access::Write);
+  RegridPush p{};
+  p.len = int32_t(l.len), p.cs = int32_t(l.cs), p.channels = int32_t(l.channels), p.batch = int32_t(l.batch);
+  for (int a = 0; a < 3; ++a)
+    p.s[a] = int32_t(l.s[a]), p.g[a] = int32_t(l.g[a]), p.pad[a] = int32_t(l.pad[a]), p.extent[a] = int32_t(l.extent[a]);
+  const int64_t sp = prod(l.extent);
+  p.src_c = int32_t(sp), p.src_b = int32_t(l.channels * sp);
+  p.src_z = int32_t(l.extent[1] * l.extent[2]), p.src_y = int32_t(l.extent[2]), p.src_x = 1;
+  p.src_off = int32_t(s.offset), p.dst_off = int32_t(d.offset);
+  constexpr uint32_t kLocal = 256;
+  auto grid = grid_1d(ctx, uint64_t(l.len + (l.shift4 ? 3 : 0)), kLocal);
+  rec.dispatch(pipeline(ctx, "regrid", l.shift4 ? "regrid_shift4" : "regrid", {BindingKind::Storage, BindingKind::Storage},
+                        {kLocal, l.shift4 ? 1u : 0u}, sizeof p),
+               {s.arg, d.arg}, p, grid.x, grid.y);
+}
+
+// C (+)= A B of one pass, A gathered from w into scratch_w.
+void Conv::Impl::run(Recorder& rec, const Pass& pass, const Tensor& w, const Tensor& b_operand, const Tensor& c,
+                     const Tensor& bias, float beta) const {
+  Tensor a = scratch_w.slice(0, pass.M * pass.lda);
+  {
+    AlignedArg s = aligned_arg(w, Access::Read), d = aligned_arg(a, Access::Write);
+    AlignedArg ix = aligned_arg(pass.a_index_t, Access::Read);
+    struct {
+      int32_t n, src_off, index_off, dst_off;
+    } p{int32_t(a.numel()), int32_t(s.offset), int32_t(ix.offset), int32_t(d.offset)};
+    auto grid = grid_1d(ctx, uint64_t(a.numel()), 256);
+    rec.dispatch(pipeline(ctx, "gather", "gather", {BindingKind::Storage, BindingKind::Storage, BindingKind::Storage}, {256}, sizeof p),
+                 {s.arg, ix.arg, d.arg}, p, grid.x, grid.y);
+  }
+  const bool tx = texel();
+  const BindingKind ab = tx ? BindingKind::Texel : BindingKind::Storage;
+  AlignedArg ga = aligned_arg(a, Access::Read, ab), gb = aligned_arg(b_operand, Access::Read, ab);
+  const bool split = pass.split > 1;
+  Tensor dst = split ? scratch_partial : c;
+  AlignedArg gc = aligned_arg(dst, split ? Access::Write : Access::ReadWrite);
+  AlignedArg gt = aligned_arg(pass.b_start_t, Access::Read);
+  AlignedArg gbias = bias.defined() ? aligned_arg(bias, Access::Read) : gt;
+  ConvPush p = pass.push;
+  p.beta = split ? 0.0f : beta;
+  p.a_off = int32_t(ga.offset), p.b_off = int32_t(gb.offset), p.c_off = int32_t(gc.offset), p.bias_off = int32_t(gbias.offset);
+  const uint32_t grid_u = pass.grid ? 1 : 0, bias_u = bias.defined() ? 1 : 0, tb = pass.trans_b ? 1 : 0;
+  const std::vector<BindingKind> kinds{ab, ab, BindingKind::Storage, BindingKind::Storage, BindingKind::Storage};
+  const std::string name = std::string(pass.trans_b ? "conv_weight" : "conv") + (tx ? "_texel" : "_tiled");
+  if (tx) {
+    constexpr uint32_t WX = 8, WY = 4, TM = 32, TN = 16;
+    auto& pl = pipeline(ctx, "conv_texel", name, kinds, {WX, WY, 0, tb, TM, TN / 4, 0, grid_u, bias_u}, sizeof p);
+    rec.dispatch(pl, {ga.arg, gb.arg, gc.arg, gt.arg, gbias.arg}, p, uint32_t((pass.N + WX * TN - 1) / (WX * TN)),
+                 uint32_t((pass.M + WY * TM - 1) / (WY * TM)), uint32_t(pass.split));
+  } else {
+    constexpr uint32_t WX = 16, WY = 16, BM = 64, BN = 64, BK = 16;
+    auto& pl = pipeline(ctx, "conv_tiled", name, kinds, {WX, WY, 0, tb, BM, BN, BK, grid_u, bias_u}, sizeof p);
+    rec.dispatch(pl, {ga.arg, gb.arg, gc.arg, gt.arg, gbias.arg}, p, uint32_t((pass.N + BN - 1) / BN),
+                 uint32_t((pass.M + BM - 1) / BM), uint32_t(pass.split));
+  }
+  if (split) sum_rows(rec, scratch_partial, c, pass.split, beta);
+}
+
+void Conv::Impl::eq_forward(Recorder& rec, const Tensor& x, const Tensor& w, const Tensor& bias, const Tensor& y) const {
+  regrid(rec, x_layout, x, scratch_x);
+  run(rec, fwd, w, scratch_x, y, bias, 0.0f);
+}
+
+void Conv::Impl::eq_backward(Recorder& rec, const Tensor& gy, const Tensor& w, const Tensor& bias, const Tensor& gx) const {
+  if (bwd_zero_first) {
+    if (bias.defined()) fail(spec.describe(), "a bias with phases no tap reaches is not supported");
+    fill(rec, gx, 0.0f);
+  }
+  regrid(rec, gy_phase_layout, gy, scratch_gy);
+  for (const Pass& pass : bwd) run(rec, pass, w, scratch_gy, gx, bias, 0.0f);
+}
+
+void Conv::Impl::eq_weight(Recorder& rec, const Tensor& x, const Tensor& gy, const Tensor& gw, bool accumulate) const {
+  regrid(rec, x_layout, x, scratch_x);
+  Tensor dense = scratch_gy.slice(0, gy_dense_layout.floats());
+  regrid(rec, gy_dense_layout, gy, dense);
+  // op(A) is gy on the grid, op(B)^T rows are x at each tap's offset: A is read directly,
+  // not gathered, so bind it through a pass whose A is the dense layout.
+  const bool tx = texel();
+  const BindingKind ab = tx ? BindingKind::Texel : BindingKind::Storage;
+  AlignedArg ga = aligned_arg(dense, Access::Read, ab), gb = aligned_arg(scratch_x, Access::Read, ab);
+  const bool split = wgt.split > 1;
+  Tensor dst = split ? scratch_partial : gw;
+  AlignedArg gc = aligned_arg(dst, split ? Access::Write : Access::ReadWrite);
+  AlignedArg gt = aligned_arg(wgt.b_start_t, Access::Read);
+  ConvPush p = wgt.push;
+  p.beta = split ? 0.0f : (accumulate ? 1.0f : 0.0f);
+  p.a_off = int32_t(ga.offset), p.b_off = int32_t(gb.offset), p.c_off = int32_t(gc.offset), p.bias_off = 0;
+  const std::vector<BindingKind> kinds{ab, ab, BindingKind::Storage, BindingKind::Storage, BindingKind::Storage};
+  const std::string name = tx ? "conv_weight_texel" : "conv_weight_tiled";
+  if (tx) {
+    constexpr uint32_t WX = 8, WY = 4, TM = 32, TN = 16;
+    auto& pl = pipeline(ctx, "conv_texel", name, kinds, {WX, WY, 0, 1, TM, TN / 4, 0, 0, 0}, sizeof p);
+    rec.dispatch(pl, {ga.arg, gb.arg, gc.arg, gt.arg, gt.arg}, p, uint32_t((wgt.N + WX * TN - 1) / (WX * TN)),
+                 uint32_t((wgt.M + WY * TM - 1) / (WY * TM)), uint32_t(wgt.split));
+  } else {
+    constexpr uint32_t WX = 16, WY = 16, BM = 64, BN = 64, BK = 16;
+    auto& pl = pipeline(ctx, "conv_tiled", name, kinds, {WX, WY, 0, 1, BM, BN, BK, 0, 0}, sizeof p);
+    rec.dispatch(pl, {ga.arg, gb.arg, gc.arg, gt.arg, gt.arg}, p, uint32_t((wgt.N + BN - 1) / BN), uint32_t((wgt.M + BM - 1) / BM),
+                 uint32_t(wgt.split));
+  }
+  if (split) sum_rows(rec, scratch_partial, gw, wgt.split, accumulate ? 1.0f : 0.0f);
+}
+
+Conv::Conv(Context& ctx, const ConvSpec& spec, const Shape& input, int64_t out_channels, GemmVariant variant)
+    : impl_(std::make_unique<Impl>(Impl{ctx, spec, input, {}, {}, variant, {}, {}, {}, {}, {}, {}, {}, false, {}, {}, {}, {}})) {
+  Impl& I = *impl_;
+  const std::string op = spec.transposed ? "conv_transpose" + std::to_string(spec.dims) + "d"
+                                         : "conv" + std::to_string(spec.dims) + "d";
+  if (spec.dims != 2 && spec.dims != 3) fail("conv", "dims must be 2 or 3, got " + std::to_string(spec.dims));
+  if (int(input.size()) != spec.dims + 2)
+    fail(op, "input must have " + std::to_string(spec.dims + 2) + " dimensions, got " + shape_string(input));
+  for (int64_t v : input)
+    if (v <= 0) fail(op, "zero-sized input " + shape_string(input));
+  if (out_channels <= 0) fail(op, "out_channels must be positive, got " + std::to_string(out_channels));
+  Axes in{1, 1, 1}, k, s, p, d, outp;
+  for (int a = 0; a < 3; ++a) {
+    const bool used = a >= 3 - spec.dims;
+    k[a] = used ? spec.kernel[a] : 1, s[a] = used ? spec.stride[a] : 1, p[a] = used ? spec.padding[a] : 0;
+    d[a] = used ? spec.dilation[a] : 1, outp[a] = used ? spec.output_padding[a] : 0;
+    if (used) in[a] = input[size_t(2 + a - (3 - spec.dims))];
+    if (k[a] < 1 || s[a] < 1 || d[a] < 1 || p[a] < 0 || outp[a] < 0)
+      fail(op, "kernel, stride and dilation must be positive and padding non-negative (" + spec.describe() + ")");
+    if (spec.transposed && outp[a] >= std::max(s[a], d[a]))
+      fail(op, "output_padding must be smaller than stride or dilation (" + spec.describe() + ")");
+    if (!spec.transposed && outp[a] != 0) fail(op, "output_padding is for transposed convolutions only");
+  }
+  if (variant == GemmVariant::Auto) I.variant = gemm_variant_for(ctx.profile());
+  const int64_t batch = input[0], cin = input[1];
+  Axes out;
+  for (int a = 0; a < 3; ++a) {
+    if (spec.transposed) {
+      out[a] = (in[a] - 1) * s[a] - 2 * p[a] + d[a] * (k[a] - 1) + outp[a] + 1;
+    } else {
+      const int64_t span = in[a] + 2 * p[a] - d[a] * (k[a] - 1) - 1;
+      out[a] = span < 0 ? 0 : span / s[a] + 1;
+    }
+    if (out[a] < 1)
+      fail(op, "kernel larger than the padded input: " + spec.describe() + " on " + shape_string(input) + " gives no output");
+  }
+  I.out_shape = {batch, out_channels};
+  for (int a = 3 - spec.dims; a < 3; ++a) I.out_shape.push_back(out[a]);
+  I.w_shape = spec.transposed ? Shape{cin, out_channels} : Shape{out_channels, cin};
+  for (int a = 3 - spec.dims; a < 3; ++a) I.w_shape.push_back(k[a]);
+  if (spec.transposed)
+    I.g = {batch, out_channels, cin, out, in, k, s, p, d};
+  else
+    I.g = {batch, cin, out_channels, in, out, k, s, p, d};
+  I.plan();
+}
+
+Conv::~Conv() = default;
+Conv::Conv(Conv&&) noexcept = default;
+Conv& Conv::operator=(Conv&&) noexcept = default;
+
+const ConvSpec& Conv::spec() const { return impl_->spec; }
+const Shape& Conv::input_shape() const { return impl_->in_shape; }
+const Shape& Conv::output_shape() const { return impl_->out_shape; }
+const Shape& Conv::weight_shape() const { return impl_->w_shape; }
+double Conv::flops() const {
+  const Geometry& g = impl_->g;
+  return 2.0 * double(g.batch) * double(g.cout) * double(prod(g.out)) * double(g.cin) * double(prod(g.k));
+}
+
+void Conv::forward(Recorder& rec, const Tensor& x, const Tensor& w, const Tensor& bias, const Tensor& y) const {
+  const Impl& I = *impl_;
+  I.check("forward", "input", x, I.in_shape);
+  I.check("forward", "weight", w, I.w_shape);
+  I.check("forward", "output", y, I.out_shape);
+  if (bias.defined()) I.check("forward", "bias", bias, {I.out_shape[1]});
+  if (I.spec.transposed)
+    I.eq_backward(rec, x, w, bias, y);
+  else
+    I.eq_forward(rec, x, w, bias, y);
+}
+
+void Conv::backward_data(Recorder& rec, const Tensor& gy, const Tensor& w, const Tensor& gx) const {
+  const Impl& I = *impl_;
+  I.check("backward_data", "output gradient", gy, I.out_shape);
+  I.check("backward_data", "weight", w, I.w_shape);
+  I.check("backward_data", "input gradient", gx, I.in_shape);
+  if (I.spec.transposed)
+    I.eq_forward(rec, gy, w, Tensor(), gx);
+  else
+    I.eq_backward(rec, gy, w, Tensor(), gx);
+}
+
+void Conv::backward_weight(Recorder& rec, const Tensor& x, const Tensor& gy, const Tensor& gw, const Tensor& gbias,
+                           bool accumulate) const {
+  const Impl& I = *impl_;
+  I.check("backward_weight", "input", x, I.in_shape);
+  I.check("backward_weight", "output gradient", gy, I.out_shape);
+  I.check("backward_weight", "weight gradient", gw, I.w_shape);
+  if (gbias.defined()) I.check("backward_weight", "bias gradient", gbias, {I.out_shape[1]});
+  if (I.spec.transposed)
+    I.eq_weight(rec, gy, x, gw, accumulate);
+  else
+    I.eq_weight(rec, x, gy, gw, accumulate);
+  if (gbias.defined()) {
+    int64_t spatial = 1;
+    for (size_t a = 2; a < I.out_shape.size(); ++a) spatial *= I.out_shape[a];
+    channel_sum(rec, gy.reshape({I.out_shape[0], I.out_shape[1], spatial}), gbias, accumulate ? 1.0f : 0.0f);
+  }
+}
+
+}  // namespace nvs::kernels

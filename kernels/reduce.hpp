@@ -1,0 +1,20 @@
+#pragma once
+// Reductions over the batch and space of N x C x S tensors, in a fixed order (the same
+// result on every run): per-channel sums (bias gradients, batch-norm statistics) and sums of
+// stacked rows (split-K partials).
+#include "engine/recorder.hpp"
+#include "engine/tensor.hpp"
+
+namespace nvs::kernels {
+
+// out[c] = scale * sum over n, s of x[n][c][s] + beta * out[c].
+void channel_sum(Recorder& rec, const Tensor& x, const Tensor& out, float beta = 0.0f, float scale = 1.0f);
+// out[c] = scale * sum (x - mean[c])^2.
+void channel_sq_dev(Recorder& rec, const Tensor& x, const Tensor& mean, const Tensor& out, float scale);
+// s0[c] = scale * sum dy, s1[c] = scale * sum dy (x - mean[c]) (batch-norm backward).
+void channel_dot(Recorder& rec, const Tensor& x, const Tensor& dy, const Tensor& mean, const Tensor& s0, const Tensor& s1,
+                 float scale);
+// dst[i] = sum over r < rows of src[r * n + i] + beta * dst[i], n = dst.numel().
+void sum_rows(Recorder& rec, const Tensor& src, const Tensor& dst, int64_t rows, float beta = 0.0f);
+
+}  // namespace nvs::kernels

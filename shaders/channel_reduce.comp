@@ -1,0 +1,52 @@
+#version 450
+#extension GL_GOOGLE_include_directive : require
+// Per-channel sums over batch and space of NC(S) tensors, one workgroup per channel, in a fixed
+// order (the same result on every run):
+//   MODE 0: s0[c] = sum a                              (bias gradients, means)
+//   MODE 1: s0[c] = sum (a - mean[c])^2                (variances, two-pass: stable)
+//   MODE 2: s0[c] = sum b, s1[c] = sum b (a - mean[c]) (batch-norm backward: a = x, b = dy)
+// Each result is scaled by `scale` and added to beta times what is there.
+#include "common.glsl"
+layout(local_size_x_id = 0) in;
+layout(constant_id = 1) const int MODE = 0;
+layout(binding = 0) readonly buffer A { float a[]; };
+layout(binding = 1) readonly buffer B { float b[]; };
+layout(binding = 2) readonly buffer Mean { float mean[]; };
+layout(binding = 3) buffer S0 { float s0[]; };
+layout(binding = 4) buffer S1 { float s1[]; };
+layout(push_constant) uniform Push {
+  int batch, channels, spatial;
+  float scale, beta;
+  int a_off, b_off, mean_off, s0_off, s1_off;
+} p;
+const int L = int(gl_WorkGroupSize.x);
+shared vec2 partial[L];
+
+void main() {
+  const int c = int(gl_WorkGroupID.x), lane = int(gl_LocalInvocationID.x);
+  const float m = MODE == 0 ? 0.0 : mean[p.mean_off + c];
+  vec2 acc = vec2(0);
+  for (int n = 0; n < p.batch; ++n) {
+    const int base = (n * p.channels + c) * p.spatial;
+    for (int s = lane; s < p.spatial; s += L) {
+      const float av = a[p.a_off + base + s];
+      if (MODE == 0) acc.x += av;
+      else if (MODE == 1) acc.x += (av - m) * (av - m);
+      else {
+        const float bv = b[p.b_off + base + s];
+        acc += vec2(bv, bv * (av - m));
+      }
+    }
+  }
+  partial[lane] = acc;
+  barrier();
+  for (int w = L / 2; w > 0; w /= 2) {
+    if (lane < w) partial[lane] += partial[lane + w];
+    barrier();
+  }
+  if (lane == 0) {
+    const vec2 t = partial[0] * p.scale;
+    s0[p.s0_off + c] = t.x + (p.beta == 0.0 ? 0.0 : p.beta * s0[p.s0_off + c]);
+    if (MODE == 2) s1[p.s1_off + c] = t.y + (p.beta == 0.0 ? 0.0 : p.beta * s1[p.s1_off + c]);
+  }
+}

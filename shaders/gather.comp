@@ -1,0 +1,16 @@
+#version 450
+#extension GL_GOOGLE_include_directive : require
+// dst[i] = src[index[i]], or 0 where index[i] < 0: rearranges weights for the implicit GEMM
+// (flipped, transposed or split by stride phase) from a table made once per layer shape.
+#include "common.glsl"
+layout(local_size_x_id = 0) in;
+layout(binding = 0) readonly buffer Src { float src[]; };
+layout(binding = 1) readonly buffer Index { int index[]; };
+layout(binding = 2) writeonly buffer Dst { float dst[]; };
+layout(push_constant) uniform Push { int n, src_off, index_off, dst_off; } p;
+void main() {
+  const int i = int(flat_index());
+  if (i >= p.n) return;
+  const int j = index[p.index_off + i];
+  dst[p.dst_off + i] = j < 0 ? 0.0 : src[p.src_off + j];
+}

@@ -1,0 +1,42 @@
+// Index maps shared by the GEMM variants (gemm_push.glsl says what they mean). Plain GEMM:
+// rows of op(B) at k * ldb, C dense. IMPLICIT (convolutions): the start of each row of op(B)
+// (or of each column, with TRANS_B) comes from the table `tab`, in the unit the variant reads
+// B in (texels for gemm_texel, floats for gemm_tiled), and C goes through the grid map.
+#ifdef IMPLICIT
+layout(binding = 3) readonly buffer Tab { int tab[]; };
+layout(binding = 4) readonly buffer Bias { float bias[]; };
+layout(constant_id = 7) const bool STORE_GRID = false;  // ids after the variants' own (0..6)
+layout(constant_id = 8) const bool HAS_BIAS = false;
+#define B_START(i, ld) tab[i]
+int k_begin() { return int(gl_WorkGroupID.z) * p.k_chunk; }
+int k_end() { return min(p.K, k_begin() + p.k_chunk); }
+#else
+#define B_START(i, ld) ((i) * (ld))
+int k_begin() { return 0; }
+int k_end() { return p.K; }
+#endif
+
+// C[m][n] = alpha * v + beta * C[m][n] (+ bias[m]), for m < M and n < N. Needs C declared.
+void store_c(int m, int n, float v) {
+  int idx = p.c_off + m * p.ldc + n;
+#ifdef IMPLICIT
+  if (STORE_GRID) {
+    const int b = n / p.g3;
+    int r = n - b * p.g3;
+    const int z = r / p.g2;
+    r -= z * p.g2;
+    const int y = r / p.g1, x = r - y * p.g1;
+    const int qz = z * p.mul_z + p.add_z, qy = y * p.mul_y + p.add_y, qx = x * p.mul_x + p.add_x;
+    if (qz < 0 || qy < 0 || qx < 0 || qz >= p.lim_z || qy >= p.lim_y || qx >= p.lim_x) return;
+    idx = p.c_off + m * p.om + b * p.ob + qz * p.oz + qy * p.oy + qx * p.ox;
+  } else {
+    idx += int(gl_WorkGroupID.z) * p.ob;
+  }
+#endif
+  const float prior = p.beta == 0.0 ? 0.0 : p.beta * C[idx];
+  float r = fma(p.alpha, v, prior);
+#ifdef IMPLICIT
+  if (HAS_BIAS) r += bias[p.bias_off + m];
+#endif
+  C[idx] = r;
+}

@@ -1,0 +1,109 @@
+// The GEMM core for CPU Vulkan devices (lavapipe), included by gemm_texel.comp (plain) and
+// conv_texel.comp (IMPLICIT, convolutions). Each invocation owns a TM x 4TG block of C; A and
+// B are read as vec4 through uniform texel buffers, which lavapipe loads on a vectorised path
+// (storage-buffer loads are scalarised per lane), and there is no shared memory or barrier,
+// which cost more than they save there. DESIGN.md section 3.
+// Needs lda, ldb, a_off and b_off multiples of 4 (the host pads operands that are not); any
+// M, N, K. Lanes of a subgroup run along N so their B reads are contiguous.
+#include "common.glsl"
+#include "gemm_push.glsl"
+layout(local_size_x_id = 0, local_size_y_id = 1) in;
+layout(constant_id = 2) const bool TRANS_A = false;
+layout(constant_id = 3) const bool TRANS_B = false;
+layout(binding = 0) uniform samplerBuffer A;
+layout(binding = 1) uniform samplerBuffer B;
+layout(binding = 2) buffer Cbuf { float C[]; };
+#include "gemm_maps.glsl"
+
+// The register block: TM rows x 4 TG columns of C per invocation. Larger than the register
+// file, but on lavapipe the spilled accumulators cost less than the texel gathers a bigger
+// block saves: 32 x 16 measured fastest here (bench/RESULTS.md).
+layout(constant_id = 4) const int TM = 32;  // a multiple of 4
+layout(constant_id = 5) const int TG = 4;
+
+// The texel index of A texel t of step s (k = 4 s); a macro, as arrays passed to functions
+// come out of glslang as invalid SPIR-V once their sizes are specialization constants.
+#define A_TEXEL(t) (p.a_off / 4 + (TRANS_A ? min(k + (t) / (TM / 4), p.K - 1) * lda4 + acol[(t) % (TM / 4)] : arow[t] + s))
+
+void main() {
+  const int lx = int(gl_LocalInvocationID.x), ly = int(gl_LocalInvocationID.y);
+  const int wx = int(gl_WorkGroupSize.x);
+  const int m0 = int(gl_WorkGroupID.y * gl_WorkGroupSize.y) * TM + ly * TM;
+  const int n0 = int(gl_WorkGroupID.x) * wx * 4 * TG;
+  const int lda4 = p.lda / 4, ldb4 = p.ldb / 4;
+
+  // Load addresses, clamped into the matrices: rows and columns past M and N only feed
+  // results that are never stored.
+  int arow[TM];  // !TRANS_A: texel of (m_i, 0)
+  int acol[TM / 4];  // TRANS_A: texel column of rows m0 + 4j .. m0 + 4j + 3
+  [[unroll]] for (int i = 0; i < TM; ++i) arow[i] = min(m0 + i, p.M - 1) * lda4;
+  [[unroll]] for (int j = 0; j < TM / 4; ++j) acol[j] = min(m0 / 4 + j, (p.M - 1) / 4);
+  int ncol[TG];  // first column of each group
+  [[unroll]] for (int g = 0; g < TG; ++g) ncol[g] = n0 + g * wx * 4 + lx * 4;
+  int bcol[TG];     // !TRANS_B: texel column of the group
+  int brow[TG][4];  // TRANS_B: texel of (n, 0) for each column of the group
+  [[unroll]] for (int g = 0; g < TG; ++g) {
+    bcol[g] = min(ncol[g] / 4, (p.N - 1) / 4);
+    [[unroll]] for (int q = 0; q < 4; ++q) brow[g][q] = B_START(min(ncol[g] + q, p.N - 1), ldb4);
+  }
+
+  vec4 acc[TM][TG];
+  [[unroll]] for (int i = 0; i < TM; ++i)[[unroll]] for (int g = 0; g < TG; ++g) acc[i][g] = vec4(0);
+
+  const int s_end = (k_end() + 3) / 4;
+  for (int s = k_begin() / 4; s < s_end; ++s) {
+    const int k = 4 * s;
+    vec4 a[TM];     // a[i][c] = op(A)[m_i][k + c]
+    vec4 b[4][TG];  // b[c][g] = op(B)[k + c][group g]
+    // The TM A texels of this step: row t's (k..k+3) without TRANS_A; with it, row
+    // k + t / (TM / 4) of the stored K x M matrix, columns m0 + 4 (t % (TM / 4)) .. + 3.
+    vec4 at[TM];
+    [[unroll]] for (int t = 0; t < TM; ++t) at[t] = texelFetch(A, A_TEXEL(t));
+    if (!TRANS_A) {
+      [[unroll]] for (int i = 0; i < TM; ++i) a[i] = at[i];
+    } else {
+      [[unroll]] for (int c = 0; c < 4; ++c)[[unroll]] for (int j = 0; j < TM / 4; ++j) {
+        vec4 t = at[c * (TM / 4) + j];
+        a[4 * j][c] = t.x;
+        a[4 * j + 1][c] = t.y;
+        a[4 * j + 2][c] = t.z;
+        a[4 * j + 3][c] = t.w;
+      }
+    }
+    if (!TRANS_B) {
+      [[unroll]] for (int c = 0; c < 4; ++c) {
+        const int kr = B_START(min(k + c, p.K - 1), ldb4);
+        [[unroll]] for (int g = 0; g < TG; ++g) b[c][g] = texelFetch(B, p.b_off / 4 + kr + bcol[g]);
+      }
+    } else {
+      [[unroll]] for (int g = 0; g < TG; ++g)[[unroll]] for (int q = 0; q < 4; ++q) {
+        vec4 t = texelFetch(B, p.b_off / 4 + brow[g][q] + s);
+        b[0][g][q] = t.x;
+        b[1][g][q] = t.y;
+        b[2][g][q] = t.z;
+        b[3][g][q] = t.w;
+      }
+    }
+    if (k + 4 > p.K) {
+      // The last, partial step: what lies past K is padding or another row; zero it by
+      // selection (a multiply would keep a NaN there).
+      [[unroll]] for (int c = 0; c < 4; ++c) {
+        if (k + c >= p.K) {
+          [[unroll]] for (int i = 0; i < TM; ++i) a[i][c] = 0.0;
+          [[unroll]] for (int g = 0; g < TG; ++g) b[c][g] = vec4(0);
+        }
+      }
+    }
+    [[unroll]] for (int c = 0; c < 4; ++c)[[unroll]] for (int i = 0; i < TM; ++i)[[unroll]] for (int g = 0; g < TG; ++g)
+      acc[i][g] = fma(vec4(a[i][c]), b[c][g], acc[i][g]);
+  }
+
+  [[unroll]] for (int i = 0; i < TM; ++i) {
+    const int m = m0 + i;
+    if (m >= p.M) break;
+    [[unroll]] for (int g = 0; g < TG; ++g)[[unroll]] for (int q = 0; q < 4; ++q) {
+      const int n = ncol[g] + q;
+      if (n < p.N) store_c(m, n, acc[i][g][q]);
+    }
+  }
+}

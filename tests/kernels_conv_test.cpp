@@ -1,0 +1,115 @@
+// Convolutions on the device against the im2col + Eigen reference: forward, backward-data and
+// backward-weight (with bias) for every stride / padding / dilation the model uses and odd
+// ones, both GEMM variants, batch 1 and batches past a tile.
+#include "engine/error.hpp"
+#include "kernels/conv.hpp"
+#include "kernels/reference.hpp"
+#include "support.hpp"
+
+using namespace nvs;
+using kernels::Conv;
+using kernels::ConvSpec;
+using kernels::GemmVariant;
+
+namespace {
+
+ref::ConvGeom geom(const Conv& c) {
+  const Shape &in = c.input_shape(), &out = c.output_shape();
+  const ConvSpec& s = c.spec();
+  const bool t = s.transposed;
+  const Shape& image = t ? out : in;
+  const Shape& cols = t ? in : out;
+  ref::ConvGeom g{in[0], image[1], cols[1], {1, 1, 1}, {1, 1, 1}, {1, 1, 1}, {1, 1, 1}, {0, 0, 0}, {1, 1, 1}};
+  for (int a = 3 - s.dims; a < 3; ++a) {
+    size_t i = size_t(2 + a - (3 - s.dims));
+    g.image[a] = image[i], g.cols[a] = cols[i], g.k[a] = s.kernel[a], g.s[a] = s.stride[a], g.p[a] = s.padding[a];
+    g.d[a] = s.dilation[a];
+  }
+  return g;
+}
+
+void check_conv(const ConvSpec& spec, const Shape& input, int64_t cout, bool bias, GemmVariant v) {
+  Context& ctx = test::context();
+  Conv conv(ctx, spec, input, cout, v);
+  const ref::ConvGeom g = geom(conv);
+  const Shape &ys = conv.output_shape(), &ws = conv.weight_shape();
+  const int64_t bias_n = ys[1];
+  auto x = test::random_values(size_t(shape_numel(input)), 11), w = test::random_values(size_t(shape_numel(ws)), 12);
+  auto b = test::random_values(size_t(bias_n), 13), gy = test::random_values(size_t(shape_numel(ys)), 14);
+  Tensor X = Tensor::from(ctx, input, x), W = Tensor::from(ctx, ws, w), B = Tensor::from(ctx, {bias_n}, b);
+  Tensor GY = Tensor::from(ctx, ys, gy), Y = Tensor::empty(ctx, ys), GX = Tensor::empty(ctx, input);
+  Tensor GW = Tensor::empty(ctx, ws), GB = Tensor::empty(ctx, {bias_n});
+  Recorder rec(ctx);
+  conv.forward(rec, X, W, bias ? B : Tensor(), Y);
+  conv.backward_data(rec, GY, W, GX);
+  conv.backward_weight(rec, X, GY, GW, bias ? GB : Tensor());
+  rec.run();
+
+  std::vector<float> y(size_t(shape_numel(ys))), gx(x.size()), gw(w.size()), gb(b.size());
+  std::span<const float> bspan = bias ? std::span<const float>(b) : std::span<const float>();
+  if (spec.transposed) {
+    ref::conv_transpose_forward(g, x, w, bspan, y);
+    ref::conv_transpose_backward_data(g, gy, w, gx);
+    ref::conv_transpose_backward_weight(g, x, gy, gw, gb);
+  } else {
+    ref::conv_forward(g, x, w, bspan, y);
+    ref::conv_backward_data(g, gy, w, gx);
+    ref::conv_backward_weight(g, x, gy, gw, gb);
+  }
+  INFO(spec.describe() << " on " << shape_string(input) << " -> " << cout << (bias ? " bias " : " ")
+                       << kernels::gemm_variant_name(v));
+  const double tol = 2e-6 * std::sqrt(double(conv.flops() / double(shape_numel(ys)))) + 1e-5;
+  CHECK(test::max_scaled_error(Y.download(), y) < tol);
+  CHECK(test::max_scaled_error(GX.download(), gx) < tol * 4);
+  CHECK(test::max_scaled_error(GW.download(), gw) < tol * 8);
+  if (bias) CHECK(test::max_scaled_error(GB.download(), gb) < 1e-5);
+}
+
+struct Case {
+  ConvSpec spec;
+  Shape input;
+  int64_t cout;
+  bool bias;
+};
+
+const Case kCases[] = {
+    {ConvSpec::conv2d(3, 1, 1), {2, 3, 9, 7}, 5, true},       // trunk
+    {ConvSpec::conv2d(3, 1, 0), {1, 4, 10, 12}, 6, false},    // encoder k3
+    {ConvSpec::conv2d(1), {3, 8, 5, 5}, 4, true},             // encoder k1
+    {ConvSpec::conv2d(3, 2, 1), {2, 4, 9, 8}, 6, true},       // strided head
+    {ConvSpec::conv2d(3, 1, 2, 2), {1, 3, 10, 10}, 4, false}, // dilated
+    {ConvSpec::conv2d(5, 3, 2), {2, 2, 11, 13}, 3, true},
+    {ConvSpec::conv2d(3, 1, 1), {1, 37, 20, 20}, 130, true},  // past a 128 x 128 tile both ways
+    {ConvSpec::conv3d(3, 1, 1), {2, 3, 6, 5, 7}, 4, true},    // fusion
+    {ConvSpec::conv3d(4, 1, 2), {1, 2, 8, 8, 8}, 3, true},    // refiner
+    {ConvSpec::conv3d(3, 2, 1), {2, 3, 5, 6, 7}, 2, false},
+    {ConvSpec::conv_transpose3d(4, 2, 1), {2, 4, 3, 3, 3}, 3, false},  // decoder
+    {ConvSpec::conv_transpose3d(4, 2, 1), {1, 5, 4, 4, 4}, 6, true},   // refiner up path
+    {ConvSpec::conv_transpose3d(1), {2, 8, 4, 4, 4}, 1, true},         // decoder 8 -> 1
+    {ConvSpec::conv_transpose3d(3, 2, 1, 1), {1, 3, 3, 4, 2}, 2, true},
+    {ConvSpec::conv_transpose3d(3, 3, 0), {1, 2, 2, 3, 2}, 2, false},
+};
+
+}  // namespace
+
+TEST_CASE("Convolutions match the CPU reference in all three passes", "[kernels][conv]") {
+  for (auto v : {GemmVariant::Texel, GemmVariant::Tiled})
+    for (const Case& c : kCases) check_conv(c.spec, c.input, c.cout, c.bias, v);
+}
+
+TEST_CASE("Convolutions refuse bad shapes before recording", "[kernels][conv]") {
+  Context& ctx = test::context();
+  CHECK_THROWS_WITH(Conv(ctx, ConvSpec::conv2d(5), {1, 1, 3, 3}, 1), Catch::Contains("conv2d: kernel larger than the padded input"));
+  CHECK_THROWS_WITH(Conv(ctx, ConvSpec::conv2d(3), {1, 0, 3, 3}, 1), Catch::Contains("conv2d: zero-sized input 1x0x3x3"));
+  CHECK_THROWS_WITH(Conv(ctx, ConvSpec::conv3d(3), {1, 2, 3, 3}, 1), Catch::Contains("conv3d: input must have 5 dimensions"));
+  CHECK_THROWS_WITH(Conv(ctx, ConvSpec::conv_transpose3d(4, 2, 1, 2), {1, 2, 3, 3, 3}, 1),
+                    Catch::Contains("output_padding must be smaller than stride or dilation"));
+  Conv conv(ctx, ConvSpec::conv2d(3, 1, 1), {2, 3, 8, 8}, 4);
+  Tensor x = Tensor::empty(ctx, {2, 3, 8, 8}), w = Tensor::empty(ctx, {4, 3, 3, 3}), y = Tensor::empty(ctx, {2, 4, 8, 8});
+  Tensor wrong = Tensor::empty(ctx, {4, 3, 5, 5});
+  Recorder rec(ctx);
+  CHECK_THROWS_WITH(conv.forward(rec, x, wrong, Tensor(), y),
+                    Catch::Contains("conv forward: weight is 4x3x5x5, expected 4x3x3x3 (conv2d k3,3 s1,1 p1,1 d1,1 on 2x3x8x8 -> 2x4x8x8)"));
+  CHECK_THROWS_WITH(conv.backward_data(rec, x, w, x), Catch::Contains("conv backward_data: output gradient is 2x3x8x8, expected 2x4x8x8"));
+  CHECK(rec.dispatches() == 0);
+}
