@@ -27,6 +27,7 @@ int main(int argc, char** argv) {
                 ctx.profile().driver.c_str());
     nvs::bench::Suite suite(ctx, opts);
     nvs::bench::engine_benchmarks(suite);
+    nvs::bench::kernel_benchmarks(suite);
     if (!json_path.empty()) {
       std::ofstream out(json_path);
       out << suite.json().dump(2) << "\n";

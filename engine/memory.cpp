@@ -163,8 +163,10 @@ uint64_t Allocator::heap_bytes(MemoryKind kind) const {
   return mem_.memoryHeaps[mem_.memoryTypes[type].heapIndex].size;
 }
 
-// Sizes are rounded up to 16 bytes, so a texel view of whole vec4s always fits.
-Buffer::Buffer(Context& ctx, VkDeviceSize bytes, MemoryKind kind) : ctx_(ctx), size_(std::max<VkDeviceSize>((bytes + 15) / 16 * 16, 16)) {
+// Sizes are rounded up to 16 bytes, so a texel view of whole vec4s always fits, plus two
+// spare texels so that texel views can always be given a texel count that is not a power of
+// two (kernels/dispatch.cpp says why).
+Buffer::Buffer(Context& ctx, VkDeviceSize bytes, MemoryKind kind) : ctx_(ctx), size_((bytes + 15) / 16 * 16 + 32) {
   VkBufferCreateInfo ci{VK_STRUCTURE_TYPE_BUFFER_CREATE_INFO};
   ci.size = size_;
   ci.usage = VK_BUFFER_USAGE_STORAGE_BUFFER_BIT | VK_BUFFER_USAGE_UNIFORM_TEXEL_BUFFER_BIT |

@@ -1,6 +1,7 @@
 #include "dispatch.hpp"
 
 #include <algorithm>
+#include <bit>
 
 #include "engine/error.hpp"
 #include "shader_registry.hpp"
@@ -26,7 +27,12 @@ AlignedArg aligned_arg(const Tensor& t, Access access, BindingKind kind) {
   BufferRange r = t.range();
   const uint64_t start = r.offset / align * align;
   // To the end of the tensor, whole 16-byte texels, never past the buffer.
-  const uint64_t end = std::min<uint64_t>((r.offset + r.size + 15) / 16 * 16, r.buffer->size());
+  uint64_t end = std::min<uint64_t>((r.offset + r.size + 15) / 16 * 16, r.buffer->size());
+  // llvmpipe JIT-compiles a new variant of a shader for each combination of "texel buffer
+  // length is a power of two" over its bindings (about 30 s for the GEMM core). Views whose
+  // length is never a power of two keep that to one variant; the texels added are only bounds.
+  if (kind == BindingKind::Texel)
+    while (std::has_single_bit((end - start) / 16) && end + 16 <= r.buffer->size()) end += 16;
   return {{{r.buffer, start, end - start}, access}, uint32_t((r.offset - start) / 4)};
 }
 

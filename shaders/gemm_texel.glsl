@@ -31,6 +31,9 @@ void main() {
   const int m0 = int(gl_WorkGroupID.y * gl_WorkGroupSize.y) * TM + ly * TM;
   const int n0 = int(gl_WorkGroupID.x) * wx * 4 * TG;
   const int lda4 = p.lda / 4, ldb4 = p.ldb / 4;
+  // Rows of invocations wholly past M have nothing to store (lavapipe runs each row of 8
+  // lanes as its own SIMD batch, so returning saves the whole batch).
+  if (m0 >= p.M) return;
 
   // Load addresses, clamped into the matrices: rows and columns past M and N only feed
   // results that are never stored.
