@@ -1,5 +1,7 @@
 # The C++ face of each kernel (shape checks, variant choice, dispatch) and its CPU reference.
-add_library(nvs_kernels STATIC dispatch.cpp elementwise.cpp reduce.cpp gemm.cpp conv.cpp reference.cpp reference_conv.cpp)
+add_library(nvs_kernels STATIC
+  dispatch.cpp elementwise.cpp reduce.cpp gemm.cpp conv.cpp linear.cpp activation.cpp batchnorm.cpp pool.cpp softmax.cpp
+  loss.cpp optimizer.cpp random.cpp reference.cpp reference_conv.cpp reference_ops.cpp)
 target_include_directories(nvs_kernels PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/..)
 target_link_libraries(nvs_kernels PUBLIC nvs_engine Eigen3::Eigen PRIVATE nvs_shaders OpenMP::OpenMP_CXX nvs_warnings)
 

@@ -19,7 +19,10 @@ ConvSpec ConvSpec::conv_transpose3d(int k, int s, int p, int op) {
 std::string ConvSpec::describe() const {
   auto axes = [&](const std::array<int, 3>& a) {
     std::string s;
-    for (int i = 3 - dims; i < 3; ++i) s += (s.empty() ? "" : ",") + std::to_string(a[i]);
+    for (int i = 3 - dims; i < 3; ++i) {
+      if (!s.empty()) s += ',';
+      s += std::to_string(a[i]);
+    }
     return s;
   };
   std::string s = transposed ? "conv_transpose" : "conv";

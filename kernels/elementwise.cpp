@@ -70,26 +70,43 @@ void add(Recorder& rec, const Tensor& x, const Tensor& y, const Tensor& z) { bin
 void mul(Recorder& rec, const Tensor& x, const Tensor& y, const Tensor& z) { binary(rec, "mul", 1, 1, 0, x, y, z); }
 void axpy(Recorder& rec, float a, const Tensor& x, const Tensor& y) { binary(rec, "axpy", 0, a, 1, x, y, y); }
 
-void sum(Recorder& rec, const Tensor& x, const Tensor& result) {
+static constexpr uint64_t kSumChunk = 64;
+
+int64_t sum_scratch_size(int64_t n) {
+  int64_t total = 0;
+  for (int64_t parts = (n + kSumChunk - 1) / kSumChunk; parts > 1; parts = (parts + kSumChunk - 1) / kSumChunk) total += parts;
+  return total;
+}
+
+void sum(Recorder& rec, const Tensor& x, const Tensor& result, const Tensor& scratch) {
   if (!x.defined() || !result.defined()) fail("sum", "undefined tensor");
   if (result.numel() != 1) fail("sum", "result must hold one element, not " + shape_string(result.shape()));
-  constexpr uint32_t kChunk = 64;
+  const int64_t need = sum_scratch_size(x.numel());
+  if (need > 0 && (!scratch.defined() || scratch.numel() < need))
+    fail("sum", "scratch of " + std::to_string(need) + " elements needed for " + shape_string(x.shape()));
   Context& ctx = rec.context();
   auto& p = pipeline(ctx, "reduce_sum", "sum", {BindingKind::Storage, BindingKind::Storage}, {kLocal}, 16);
   Tensor level = x;
   uint64_t n = uint64_t(x.numel());
+  int64_t used = 0;
   do {
-    uint64_t parts = (n + kChunk - 1) / kChunk;
-    Tensor next = parts == 1 ? result : Tensor::empty(ctx, {int64_t(parts)});
+    uint64_t parts = (n + kSumChunk - 1) / kSumChunk;
+    Tensor next = parts == 1 ? result : scratch.reshape({-1}).slice(used, used + int64_t(parts));
+    used += parts == 1 ? 0 : int64_t(parts);
     AlignedArg src = aligned_arg(level, Access::Read), dst = aligned_arg(next, Access::Write);
     struct {
       uint32_t n, chunk, src_off, dst_off;
-    } push{uint32_t(n), kChunk, src.offset, dst.offset};
+    } push{uint32_t(n), uint32_t(kSumChunk), src.offset, dst.offset};
     auto g = grid_1d(ctx, parts, kLocal);
     rec.dispatch(p, {src.arg, dst.arg}, push, g.x, g.y);
     level = next;
     n = parts;
   } while (n > 1);
+}
+
+void sum(Recorder& rec, const Tensor& x, const Tensor& result) {
+  const int64_t need = sum_scratch_size(x.defined() ? x.numel() : 0);
+  sum(rec, x, result, need > 0 ? Tensor::empty(rec.context(), {need}) : Tensor());
 }
 
 }  // namespace nvs::kernels

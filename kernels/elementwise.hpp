@@ -19,7 +19,10 @@ void copy2d(Recorder& rec, const Tensor& src, const Tensor& dst, const Block2d& 
 void add(Recorder& rec, const Tensor& x, const Tensor& y, const Tensor& z);  // z = x + y
 void mul(Recorder& rec, const Tensor& x, const Tensor& y, const Tensor& z);  // z = x * y
 void axpy(Recorder& rec, float a, const Tensor& x, const Tensor& y);         // y += a * x
-// out (one element) = sum of x, in a fixed order.
+// out (one element) = sum of x, in a fixed order. The first form allocates its scratch; the
+// second takes sum_scratch_size(x.numel()) elements of it, for work planned in advance.
 void sum(Recorder& rec, const Tensor& x, const Tensor& out);
+int64_t sum_scratch_size(int64_t n);
+void sum(Recorder& rec, const Tensor& x, const Tensor& out, const Tensor& scratch);
 
 }  // namespace nvs::kernels

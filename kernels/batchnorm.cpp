@@ -1,0 +1,112 @@
+#include "batchnorm.hpp"
+
+#include "dispatch.hpp"
+#include "reduce.hpp"
+
+namespace nvs::kernels {
+
+BatchNorm::BatchNorm(Context& ctx, const Shape& input, Act act, float act_param, float eps, float momentum)
+    : shape_(input), act_(act), act_param_(act_param), eps_(eps), momentum_(momentum) {
+  if (input.size() < 3) fail("batchnorm", "needs N x C x spatial input, got " + shape_string(input));
+  for (int64_t v : input)
+    if (v <= 0) fail("batchnorm", "zero-sized input " + shape_string(input));
+  if (act == Act::Clamp01 || act == Act::Sigmoid) fail("batchnorm", std::string("cannot fuse ") + act_name(act));
+  stats_ = Tensor::empty(ctx, {7, input[1]});
+  if (act != Act::Identity) g_ = Tensor::empty(ctx, input);
+}
+
+void BatchNorm::check(const char* pass, const char* what, const Tensor& t, const Shape& want) const {
+  if (!t.defined()) fail(std::string("batchnorm ") + pass, std::string(what) + " is undefined");
+  if (t.shape() != want)
+    fail(std::string("batchnorm ") + pass,
+         std::string(what) + " is " + shape_string(t.shape()) + ", expected " + shape_string(want) + " for input " + shape_string(shape_));
+}
+
+void BatchNorm::stats(Recorder& rec, int mode, const Tensor& gamma, const Tensor& beta, const Tensor& rm, const Tensor& rv,
+                      const Tensor& dgamma, const Tensor& dbeta, float accumulate) {
+  Context& ctx = rec.context();
+  const Tensor& any = stats_;
+  auto arg = [&](const Tensor& t, Access a) { return aligned_arg(t.defined() ? t : any, a); };
+  AlignedArg s = arg(stats_, Access::ReadWrite), g = arg(gamma, Access::Read), b = arg(beta, Access::Read);
+  AlignedArg m = arg(rm, mode == 0 ? Access::ReadWrite : Access::Read), v = arg(rv, mode == 0 ? Access::ReadWrite : Access::Read);
+  AlignedArg dg = arg(dgamma, Access::ReadWrite), db = arg(dbeta, Access::ReadWrite);
+  const int64_t n = shape_numel(shape_) / channels();
+  struct {
+    int32_t channels;
+    float n, eps, momentum, accumulate;
+    int32_t st_off, gamma_off, beta_off, rmean_off, rvar_off, dgamma_off, dbeta_off;
+  } p{int32_t(channels()), float(n), eps_, momentum_, accumulate, int32_t(s.offset), int32_t(g.offset), int32_t(b.offset),
+      int32_t(m.offset), int32_t(v.offset), int32_t(dg.offset), int32_t(db.offset)};
+  static const char* names[] = {"batchnorm_stats_train", "batchnorm_stats_eval", "batchnorm_stats_backward"};
+  std::vector<BindingKind> kinds(7, BindingKind::Storage);
+  rec.dispatch(pipeline(ctx, "batchnorm_stats", names[mode], kinds, {uint32_t(mode)}, sizeof p),
+               {s.arg, g.arg, b.arg, m.arg, v.arg, dg.arg, db.arg}, p, uint32_t((channels() + 63) / 64));
+}
+
+void BatchNorm::forward(Recorder& rec, const Tensor& x, const Tensor& gamma, const Tensor& beta, const Tensor& running_mean,
+                        const Tensor& running_var, const Tensor& y, bool training) {
+  const Shape c{channels()};
+  check("forward", "input", x, shape_);
+  check("forward", "output", y, shape_);
+  check("forward", "weight", gamma, c);
+  check("forward", "bias", beta, c);
+  check("forward", "running_mean", running_mean, c);
+  check("forward", "running_var", running_var, c);
+  const int64_t n = shape_numel(shape_) / channels();
+  Tensor xs = x.reshape({shape_[0], shape_[1], -1});
+  if (training) {
+    Tensor mean = stats_.slice(0, 1).reshape(c), var = stats_.slice(1, 2).reshape(c);
+    channel_sum(rec, xs, mean, 0.0f, 1.0f / float(n));
+    channel_sq_dev(rec, xs, mean, var, 1.0f / float(n));
+  }
+  stats(rec, training ? 0 : 1, gamma, beta, running_mean, running_var, Tensor(), Tensor(), 0.0f);
+  trained_ = training;
+  Context& ctx = rec.context();
+  AlignedArg gx = aligned_arg(x, Access::Read), gs = aligned_arg(stats_, Access::Read), go = aligned_arg(y, Access::Write);
+  struct {
+    int32_t total, channels, spatial;
+    float param, n;
+    int32_t x_off, st_off, g_off, o_off;
+  } p{int32_t(x.numel()), int32_t(channels()), int32_t(n / shape_[0]), act_param_, float(n), int32_t(gx.offset), int32_t(gs.offset),
+      0, int32_t(go.offset)};
+  constexpr uint32_t kLocal = 256;
+  auto grid = grid_1d(ctx, uint64_t(x.numel()), kLocal);
+  std::vector<BindingKind> kinds(4, BindingKind::Storage);
+  rec.dispatch(pipeline(ctx, "batchnorm_apply", std::string("batchnorm_") + act_name(act_) + "_forward", kinds,
+                        {kLocal, uint32_t(act_), 0u, 1u}, sizeof p),
+               {gx.arg, gs.arg, gx.arg, go.arg}, p, grid.x, grid.y);
+}
+
+void BatchNorm::backward(Recorder& rec, const Tensor& x, const Tensor& y, const Tensor& gy, const Tensor& gx, const Tensor& dgamma,
+                         const Tensor& dbeta, bool accumulate) {
+  const Shape c{channels()};
+  check("backward", "input", x, shape_);
+  check("backward", "output gradient", gy, shape_);
+  check("backward", "input gradient", gx, shape_);
+  check("backward", "weight gradient", dgamma, c);
+  check("backward", "bias gradient", dbeta, c);
+  if (act_ != Act::Identity) check("backward", "output", y, shape_);
+  const Tensor& g = act_ == Act::Identity ? gy : g_;
+  if (act_ != Act::Identity) activation_backward(rec, act_, y, gy, g_, act_param_);
+  const int64_t n = shape_numel(shape_) / channels();
+  Tensor s0 = stats_.slice(5, 6).reshape(c), s1 = stats_.slice(6, 7).reshape(c), mean = stats_.slice(0, 1).reshape(c);
+  channel_dot(rec, x.reshape({shape_[0], shape_[1], -1}), g.reshape({shape_[0], shape_[1], -1}), mean, s0, s1, 1.0f);
+  stats(rec, 2, Tensor(), Tensor(), Tensor(), Tensor(), dgamma, dbeta, accumulate ? 1.0f : 0.0f);
+  Context& ctx = rec.context();
+  AlignedArg ax = aligned_arg(x, Access::Read), as = aligned_arg(stats_, Access::Read), ag = aligned_arg(g, Access::Read);
+  AlignedArg ao = aligned_arg(gx, Access::Write);
+  struct {
+    int32_t total, channels, spatial;
+    float param, n;
+    int32_t x_off, st_off, g_off, o_off;
+  } p{int32_t(x.numel()), int32_t(channels()), int32_t(n / shape_[0]), act_param_, float(n), int32_t(ax.offset), int32_t(as.offset),
+      int32_t(ag.offset), int32_t(ao.offset)};
+  constexpr uint32_t kLocal = 256;
+  auto grid = grid_1d(ctx, uint64_t(x.numel()), kLocal);
+  std::vector<BindingKind> kinds(4, BindingKind::Storage);
+  rec.dispatch(pipeline(ctx, "batchnorm_apply", trained_ ? "batchnorm_backward_train" : "batchnorm_backward_eval", kinds,
+                        {kLocal, 0u, 1u, trained_ ? 1u : 0u}, sizeof p),
+               {ax.arg, as.arg, ag.arg, ao.arg}, p, grid.x, grid.y);
+}
+
+}  // namespace nvs::kernels

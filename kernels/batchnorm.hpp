@@ -1,0 +1,40 @@
+#pragma once
+// Batch normalisation over N x C x S tensors (BatchNorm2d / BatchNorm3d), PyTorch's semantics:
+// training mode normalises with the batch mean and biased variance and moves the running
+// estimates by momentum (unbiased variance); eval mode uses the running estimates. An
+// activation after it is fused into the same pass (DESIGN.md section 4). Planned once per
+// shape: the per-channel statistics live in the object, so the backward uses the forward's.
+#include "engine/recorder.hpp"
+#include "engine/tensor.hpp"
+#include "kernels/activation.hpp"
+
+namespace nvs::kernels {
+
+class BatchNorm {
+ public:
+  BatchNorm(Context& ctx, const Shape& input, Act act = Act::Identity, float act_param = 0.0f, float eps = 1e-5f,
+            float momentum = 0.1f);
+  const Shape& shape() const { return shape_; }
+  int64_t channels() const { return shape_[1]; }
+
+  // y = act(gamma (x - mean) / sqrt(var + eps) + beta); training updates running_*.
+  void forward(Recorder& rec, const Tensor& x, const Tensor& gamma, const Tensor& beta, const Tensor& running_mean,
+               const Tensor& running_var, const Tensor& y, bool training);
+  // gx, dgamma, dbeta from gy at the activation's output y; the last forward's mode and
+  // statistics. dgamma / dbeta are added to when accumulate.
+  void backward(Recorder& rec, const Tensor& x, const Tensor& y, const Tensor& gy, const Tensor& gx, const Tensor& dgamma,
+                const Tensor& dbeta, bool accumulate = false);
+
+ private:
+  void check(const char* pass, const char* what, const Tensor& t, const Shape& want) const;
+  void stats(Recorder& rec, int mode, const Tensor& gamma, const Tensor& beta, const Tensor& rm, const Tensor& rv,
+             const Tensor& dgamma, const Tensor& dbeta, float accumulate);
+  Shape shape_;
+  Act act_;
+  float act_param_, eps_, momentum_;
+  bool trained_ = true;   // mode of the last forward
+  Tensor stats_;          // mean, var, invstd, scale, shift, s0, s1: C each
+  Tensor g_;              // the gradient behind the activation, when there is one
+};
+
+}  // namespace nvs::kernels

@@ -1,0 +1,63 @@
+#include "pool.hpp"
+
+#include "dispatch.hpp"
+
+namespace nvs::kernels {
+
+MaxPool::MaxPool(Context& ctx, const Shape& input, std::array<int, 3> kernel, std::array<int, 3> stride, std::array<int, 3> padding)
+    : in_(input) {
+  const int dims = int(input.size()) - 2;
+  const std::string op = "maxpool" + std::to_string(dims) + "d";
+  if (dims != 2 && dims != 3) fail("maxpool", "needs 4-D or 5-D input, got " + shape_string(input));
+  for (int64_t v : input)
+    if (v <= 0) fail(op, "zero-sized input " + shape_string(input));
+  out_ = {input[0], input[1]};
+  for (int a = 3 - dims; a < 3; ++a) {
+    id_[a] = input[size_t(2 + a - (3 - dims))];
+    k_[a] = kernel[a], s_[a] = stride[a] == 0 ? kernel[a] : stride[a], p_[a] = padding[a];
+    if (k_[a] < 1 || s_[a] < 1 || p_[a] < 0) fail(op, "kernel and stride must be positive, padding non-negative");
+    if (2 * p_[a] > k_[a]) fail(op, "padding " + std::to_string(p_[a]) + " must be at most half the kernel " + std::to_string(k_[a]));
+    const int64_t span = id_[a] + 2 * p_[a] - k_[a];
+    if (span < 0)
+      fail(op, "kernel " + std::to_string(k_[a]) + " larger than the padded input " + shape_string(input));
+    od_[a] = span / s_[a] + 1;
+    out_.push_back(od_[a]);
+  }
+  argmax_ = Tensor::empty(ctx, {shape_numel(out_)});
+}
+
+void MaxPool::record(Recorder& rec, bool backward, const Tensor& src, const Tensor& dst) const {
+  Context& ctx = rec.context();
+  AlignedArg s = aligned_arg(src, Access::Read), d = aligned_arg(dst, Access::Write);
+  AlignedArg a = aligned_arg(argmax_, backward ? Access::Read : Access::Write);
+  struct {
+    int32_t planes, id, ih, iw, od, oh, ow, kd, kh, kw, sd, sh, sw, pd, ph, pw, src_off, arg_off, dst_off;
+  } p{int32_t(in_[0] * in_[1]), int32_t(id_[0]), int32_t(id_[1]), int32_t(id_[2]), int32_t(od_[0]), int32_t(od_[1]),
+      int32_t(od_[2]), int32_t(k_[0]), int32_t(k_[1]), int32_t(k_[2]), int32_t(s_[0]), int32_t(s_[1]), int32_t(s_[2]),
+      int32_t(p_[0]), int32_t(p_[1]), int32_t(p_[2]), int32_t(s.offset), int32_t(a.offset), int32_t(d.offset)};
+  constexpr uint32_t kLocal = 256;
+  auto grid = grid_1d(ctx, uint64_t(dst.numel()), kLocal);
+  rec.dispatch(pipeline(ctx, "maxpool", backward ? "maxpool_backward" : "maxpool_forward",
+                        {BindingKind::Storage, BindingKind::Storage, BindingKind::Storage}, {kLocal, backward ? 1u : 0u}, sizeof p),
+               {s.arg, a.arg, d.arg}, p, grid.x, grid.y);
+}
+
+static void check(const char* pass, const char* what, const Tensor& t, const Shape& want) {
+  if (!t.defined()) fail(std::string("maxpool ") + pass, std::string(what) + " is undefined");
+  if (t.shape() != want)
+    fail(std::string("maxpool ") + pass, std::string(what) + " is " + shape_string(t.shape()) + ", expected " + shape_string(want));
+}
+
+void MaxPool::forward(Recorder& rec, const Tensor& x, const Tensor& y) const {
+  check("forward", "input", x, in_);
+  check("forward", "output", y, out_);
+  record(rec, false, x, y);
+}
+
+void MaxPool::backward(Recorder& rec, const Tensor& gy, const Tensor& gx) const {
+  check("backward", "output gradient", gy, out_);
+  check("backward", "input gradient", gx, in_);
+  record(rec, true, gy, gx);
+}
+
+}  // namespace nvs::kernels

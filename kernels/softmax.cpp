@@ -1,0 +1,36 @@
+#include "softmax.hpp"
+
+#include "dispatch.hpp"
+
+namespace nvs::kernels {
+
+static void softmax(Recorder& rec, bool backward, const Tensor& a, const Tensor* g, const Tensor& out, int axis) {
+  const char* op = backward ? "softmax backward" : "softmax";
+  if (!a.defined() || !out.defined() || (g && !g->defined())) fail(op, "undefined tensor");
+  if (a.shape() != out.shape() || (g && g->shape() != a.shape()))
+    fail(op, "shapes differ: " + shape_string(a.shape()) + " and " + shape_string(out.shape()));
+  const int dims = a.dims();
+  if (axis < 0) axis += dims;
+  if (axis < 0 || axis >= dims) fail(op, "axis " + std::to_string(axis) + " out of range for " + shape_string(a.shape()));
+  int64_t outer = 1, inner = 1;
+  for (int i = 0; i < axis; ++i) outer *= a.size(i);
+  for (int i = axis + 1; i < dims; ++i) inner *= a.size(i);
+  Context& ctx = rec.context();
+  AlignedArg ga = aligned_arg(a, Access::Read), go = aligned_arg(out, Access::Write);
+  AlignedArg gg = g ? aligned_arg(*g, Access::Read) : ga;
+  struct {
+    int32_t outer, axis, inner, a_off, g_off, o_off;
+  } p{int32_t(outer), int32_t(a.size(axis)), int32_t(inner), int32_t(ga.offset), int32_t(gg.offset), int32_t(go.offset)};
+  constexpr uint32_t kLocal = 64;
+  auto grid = grid_1d(ctx, uint64_t(outer * inner), kLocal);
+  rec.dispatch(pipeline(ctx, "softmax", backward ? "softmax_backward" : "softmax_forward",
+                        {BindingKind::Storage, BindingKind::Storage, BindingKind::Storage}, {kLocal, backward ? 1u : 0u}, sizeof p),
+               {ga.arg, gg.arg, go.arg}, p, grid.x, grid.y);
+}
+
+void softmax_forward(Recorder& rec, const Tensor& x, const Tensor& y, int axis) { softmax(rec, false, x, nullptr, y, axis); }
+void softmax_backward(Recorder& rec, const Tensor& y, const Tensor& gy, const Tensor& gx, int axis) {
+  softmax(rec, true, y, &gy, gx, axis);
+}
+
+}  // namespace nvs::kernels
