@@ -21,6 +21,12 @@ bool Suite::wanted(const std::string& name, const std::string& pass) const {
   return std::regex_search(name + ":" + pass, opts_.filter);
 }
 
+bool Suite::wanted(const std::string& name, std::initializer_list<const char*> passes) const {
+  for (const char* p : passes)
+    if (wanted(name, p)) return true;
+  return false;
+}
+
 void Suite::add(Result r) {
   std::printf("%-18s %-16s %-22s %10.3f ms", r.name.c_str(), r.pass.c_str(), r.shape.c_str(), r.median_ms);
   if (r.gflops) std::printf(" %9.2f GFLOP/s", *r.gflops);

@@ -4,6 +4,7 @@
 
 #include <chrono>
 #include <functional>
+#include <initializer_list>
 #include <optional>
 #include <regex>
 #include <string>
@@ -41,6 +42,7 @@ class Suite {
   Context& context() { return ctx_; }
   const Options& options() const { return opts_; }
   bool wanted(const std::string& name, const std::string& pass) const;
+  bool wanted(const std::string& name, std::initializer_list<const char*> passes) const;  // any of them
   void add(Result r);  // prints a line and keeps the result
   nlohmann::json json() const;
 

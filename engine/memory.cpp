@@ -1,6 +1,7 @@
 #include "memory.hpp"
 
 #include <algorithm>
+#include <bit>
 #include <string>
 
 #include "context.hpp"
@@ -163,10 +164,17 @@ uint64_t Allocator::heap_bytes(MemoryKind kind) const {
   return mem_.memoryHeaps[mem_.memoryTypes[type].heapIndex].size;
 }
 
-// Sizes are rounded up to 16 bytes, so a texel view of whole vec4s always fits, plus two
-// spare texels so that texel views can always be given a texel count that is not a power of
-// two (kernels/dispatch.cpp says why).
-Buffer::Buffer(Context& ctx, VkDeviceSize bytes, MemoryKind kind) : ctx_(ctx), size_((bytes + 15) / 16 * 16 + 32) {
+// llvmpipe (lavapipe) compiles a shader variant per "texture state" of its texel-buffer
+// bindings, and for a buffer that state holds whether the whole VkBuffer's size is a power of
+// two. Sizes here never are: rounded up to 16 bytes (so a texel view of whole vec4s fits),
+// plus spare bytes that texel views may cover (kernels/dispatch.cpp), plus 16 if the sum is
+// still a power of two. One variant per shader, not one per tensor size: each takes 10-40 s.
+static VkDeviceSize buffer_bytes(VkDeviceSize bytes) {
+  const VkDeviceSize size = (bytes + 15) / 16 * 16 + kBufferSpareBytes;
+  return std::has_single_bit(size) ? size + 16 : size;
+}
+
+Buffer::Buffer(Context& ctx, VkDeviceSize bytes, MemoryKind kind) : ctx_(ctx), size_(buffer_bytes(bytes)) {
   VkBufferCreateInfo ci{VK_STRUCTURE_TYPE_BUFFER_CREATE_INFO};
   ci.size = size_;
   ci.usage = VK_BUFFER_USAGE_STORAGE_BUFFER_BIT | VK_BUFFER_USAGE_UNIFORM_TEXEL_BUFFER_BIT |

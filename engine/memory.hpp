@@ -74,6 +74,9 @@ class Allocator {
   mutable std::mutex mutex_;
 };
 
+// Bytes every buffer has past its data's end (rounded to 16), for texel views to cover.
+inline constexpr uint64_t kBufferSpareBytes = 512;
+
 // A VkBuffer bound to a suballocation. Usable as storage buffer, uniform texel buffer, vertex
 // and index buffer, and transfer source and destination. Views for texel access are made on
 // first use and live as long as the buffer.

@@ -17,7 +17,8 @@ ConvSpec ConvSpec::conv_transpose3d(int k, int s, int p, int op) {
 }
 
 std::string ConvSpec::describe() const {
-  auto axes = [&](const std::array<int, 3>& a) {
+  auto axes = [&](const std::array<int, 3>& a) {  // one number when every axis has it
+    if (a[2] == a[1] && (dims == 2 || a[1] == a[0])) return std::to_string(a[2]);
     std::string s;
     for (int i = 3 - dims; i < 3; ++i) {
       if (!s.empty()) s += ',';

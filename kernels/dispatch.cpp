@@ -28,12 +28,20 @@ AlignedArg aligned_arg(const Tensor& t, Access access, BindingKind kind) {
   const uint64_t start = r.offset / align * align;
   // To the end of the tensor, whole 16-byte texels, never past the buffer.
   uint64_t end = std::min<uint64_t>((r.offset + r.size + 15) / 16 * 16, r.buffer->size());
-  // llvmpipe JIT-compiles a new variant of a shader for each combination of "texel buffer
-  // length is a power of two" over its bindings (about 30 s for the GEMM core). Views whose
-  // length is never a power of two keep that to one variant; the texels added are only bounds.
-  if (kind == BindingKind::Texel)
-    while (std::has_single_bit((end - start) / 16) && end + 16 <= r.buffer->size()) end += 16;
+  // llvmpipe keys its shader variants on each texel view's "last mip level", which for a
+  // buffer view aliases bits 8-15 of the view's size in bytes (Mesa's pipe_sampler_view
+  // union): keep that byte non-zero, so every view size gives the same variant. The texels
+  // added are only bounds; every buffer has kBufferSpareBytes past its data (memory.hpp).
+  if (kind == BindingKind::Texel && ((end - start) >> 8 & 0xff) == 0) end += 256;
   return {{{r.buffer, start, end - start}, access}, uint32_t((r.offset - start) / 4)};
+}
+
+FastDivisor fast_divisor(uint32_t d) {
+  if (d == 0 || d > (1u << 31)) throw Error("fast_divisor: divisor " + std::to_string(d) + " out of range");
+  if (d == 1) return {0, 0};
+  const uint32_t l = uint32_t(std::bit_width(d - 1));  // ceil(log2 d)
+  const uint64_t m = ((uint64_t(1) << (31 + l)) + d - 1) / d;  // < 2^32 (see common.glsl)
+  return {uint32_t(m), l};
 }
 
 void fail(const std::string& op, const std::string& what) { throw Error(op + ": " + what); }

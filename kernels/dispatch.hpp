@@ -29,6 +29,16 @@ struct AlignedArg {
   uint32_t offset;  // elements from the binding's start to the tensor's first element
 };
 AlignedArg aligned_arg(const Tensor& t, Access access, BindingKind kind = BindingKind::Storage);
+// The constants of fast_div() in shaders/common.glsl for dividing numbers below 2^31 by d >= 1.
+struct FastDivisor {
+  uint32_t m, l;
+};
+FastDivisor fast_divisor(uint32_t d);
+// What fast_div() computes with them, for tests.
+inline uint32_t fast_div(uint32_t a, FastDivisor f) {
+  return f.l == 0 ? a : uint32_t((uint64_t(a) * f.m) >> 32) >> (f.l - 1);
+}
+
 // Throws nvs::Error "<op>: <what>" before anything is recorded.
 [[noreturn]] void fail(const std::string& op, const std::string& what);
 

@@ -4,9 +4,16 @@
 
 namespace nvs::kernels {
 
+// The 1 x 1 image a linear layer convolves, after checking the sizes in the layer's own terms.
+static Shape linear_image(int64_t batch, int64_t in, int64_t out) {
+  if (batch <= 0 || in <= 0 || out <= 0)
+    fail("linear", "zero-sized layer: batch " + std::to_string(batch) + ", " + std::to_string(in) + " -> " + std::to_string(out));
+  return {batch, in, 1, 1};
+}
+
 Linear::Linear(Context& ctx, int64_t batch, int64_t in_features, int64_t out_features, GemmVariant variant)
     : batch_(batch), in_(in_features), out_(out_features),
-      conv_(ctx, ConvSpec::conv2d(1), {batch, in_features, 1, 1}, out_features, variant) {}
+      conv_(ctx, ConvSpec::conv2d(1), linear_image(batch, in_features, out_features), out_features, variant) {}
 
 Tensor Linear::image(const char* pass, const char* what, const Tensor& t, int64_t features) const {
   if (!t.defined()) fail(std::string("linear ") + pass, std::string(what) + " is undefined");

@@ -6,6 +6,10 @@
 #include <span>
 #include <vector>
 
+namespace nvs::kernels {
+class Conv;
+}
+
 namespace nvs::ref {
 
 // Row-major C (M x N) = alpha * op(A) op(B) + beta * C, A stored M x K (K x M if ta), B stored
@@ -35,6 +39,13 @@ void conv_transpose_forward(const ConvGeom& g, std::span<const float> x, std::sp
 void conv_transpose_backward_data(const ConvGeom& g, std::span<const float> gy, std::span<const float> w, std::span<float> gx);
 void conv_transpose_backward_weight(const ConvGeom& g, std::span<const float> x, std::span<const float> gy, std::span<float> gw,
                                     std::span<float> gbias);
+// The same three passes for a planned device convolution (transposed or not), on its shapes.
+ConvGeom conv_geom(const kernels::Conv& c);
+void conv_forward(const kernels::Conv& c, std::span<const float> x, std::span<const float> w, std::span<const float> bias,
+                  std::span<float> y);
+void conv_backward_data(const kernels::Conv& c, std::span<const float> gy, std::span<const float> w, std::span<float> gx);
+void conv_backward_weight(const kernels::Conv& c, std::span<const float> x, std::span<const float> gy, std::span<float> gw,
+                          std::span<float> gbias);
 
 // Element-wise, normalisation, pooling, softmax, losses, optimizers (reference_ops.cpp), in
 // double where a sum is involved. `act` codes as kernels::Act.

@@ -3,6 +3,8 @@
 
 #include "reference.hpp"
 
+#include "conv.hpp"
+
 namespace nvs::ref {
 
 namespace {
@@ -119,6 +121,35 @@ void conv_transpose_backward_weight(const ConvGeom& g, std::span<const float> x,
     GW.noalias() += CMap(x.data() + b * g.col_channels * vol(g.cols), g.col_channels, vol(g.cols)) * im2col(g, gyb).transpose();
     sum_bias(gbias, g.image_channels, vol(g.image), gyb);
   }
+}
+
+ConvGeom conv_geom(const kernels::Conv& c) {
+  const Shape &in = c.input_shape(), &out = c.output_shape();
+  const kernels::ConvSpec& s = c.spec();
+  const Shape& image = s.transposed ? out : in;
+  const Shape& cols = s.transposed ? in : out;
+  ConvGeom g{in[0], image[1], cols[1], {1, 1, 1}, {1, 1, 1}, {1, 1, 1}, {1, 1, 1}, {0, 0, 0}, {1, 1, 1}};
+  for (int a = 3 - s.dims; a < 3; ++a) {
+    const size_t i = size_t(2 + a - (3 - s.dims));
+    g.image[a] = image[i], g.cols[a] = cols[i], g.k[a] = s.kernel[a], g.s[a] = s.stride[a], g.p[a] = s.padding[a];
+    g.d[a] = s.dilation[a];
+  }
+  return g;
+}
+
+void conv_forward(const kernels::Conv& c, std::span<const float> x, std::span<const float> w, std::span<const float> bias,
+                  std::span<float> y) {
+  c.spec().transposed ? conv_transpose_forward(conv_geom(c), x, w, bias, y) : conv_forward(conv_geom(c), x, w, bias, y);
+}
+
+void conv_backward_data(const kernels::Conv& c, std::span<const float> gy, std::span<const float> w, std::span<float> gx) {
+  c.spec().transposed ? conv_transpose_backward_data(conv_geom(c), gy, w, gx) : conv_backward_data(conv_geom(c), gy, w, gx);
+}
+
+void conv_backward_weight(const kernels::Conv& c, std::span<const float> x, std::span<const float> gy, std::span<float> gw,
+                          std::span<float> gbias) {
+  c.spec().transposed ? conv_transpose_backward_weight(conv_geom(c), x, gy, gw, gbias)
+                      : conv_backward_weight(conv_geom(c), x, gy, gw, gbias);
 }
 
 }  // namespace nvs::ref

@@ -5,7 +5,8 @@ add_executable(nvs-tests
   main.cpp
   engine_device_test.cpp engine_memory_test.cpp engine_tensor_test.cpp engine_recorder_test.cpp
   engine_pipeline_cache_test.cpp engine_safetensors_test.cpp
-  kernels_elementwise_test.cpp kernels_gemm_test.cpp kernels_conv_test.cpp)
+  kernels_elementwise_test.cpp kernels_gemm_test.cpp kernels_conv_test.cpp kernels_ops_test.cpp
+  kernels_pytorch_test.cpp kernels_gradcheck_test.cpp)
 target_link_libraries(nvs-tests PRIVATE nvs_kernels Catch2::Catch2 nvs_warnings)
 target_compile_definitions(nvs-tests PRIVATE NVS_REFERENCE_DIR="${CMAKE_SOURCE_DIR}/tests/reference")
 
@@ -13,13 +14,18 @@ target_compile_definitions(nvs-tests PRIVATE NVS_REFERENCE_DIR="${CMAKE_SOURCE_D
 # layer on; any validation message fails the test. Pipeline caches go to the build tree.
 # Mesa's own shader cache stays shared even where a test points XDG_CACHE_HOME elsewhere, so
 # lavapipe compiles each shader once per build tree, not once per test.
+file(MAKE_DIRECTORY ${CMAKE_BINARY_DIR}/test-cache/mesa)  # Mesa does not create missing parents
 set(NVS_TEST_ENV "NVS_VALIDATION=1;XDG_CACHE_HOME=${CMAKE_BINARY_DIR}/test-cache;MESA_SHADER_CACHE_DIR=${CMAKE_BINARY_DIR}/test-cache/mesa")
 # lavapipe compiles a shader on its first dispatch (the register-blocked GEMM takes ~15 s per
 # variant); one selftest first fills the shared shader cache so the other tests do not each
 # compile the same shaders again.
 add_test(NAME warm_shader_cache COMMAND $<TARGET_FILE:nvs> selftest --size 64)
 set_tests_properties(warm_shader_cache PROPERTIES FIXTURES_SETUP shader_cache ENVIRONMENT "${NVS_TEST_ENV}")
-catch_discover_tests(nvs-tests PROPERTIES ENVIRONMENT "${NVS_TEST_ENV}" FIXTURES_REQUIRED shader_cache)
+catch_discover_tests(nvs-tests TEST_SPEC "~[conv]" PROPERTIES ENVIRONMENT "${NVS_TEST_ENV}" FIXTURES_REQUIRED shader_cache)
+# Everything on the convolution core runs in one process: its GEMM variants take 15-40 s each to
+# compile on lavapipe, once per process that meets them first.
+add_test(NAME kernels.conv COMMAND nvs-tests "[conv]" --durations yes)
+set_tests_properties(kernels.conv PROPERTIES ENVIRONMENT "${NVS_TEST_ENV}" FIXTURES_REQUIRED shader_cache)
 
 # The command line, as a user runs it.
 set(CLI_CHECK ${CMAKE_CURRENT_SOURCE_DIR}/cli_check.sh)

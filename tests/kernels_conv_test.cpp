@@ -13,25 +13,9 @@ using kernels::GemmVariant;
 
 namespace {
 
-ref::ConvGeom geom(const Conv& c) {
-  const Shape &in = c.input_shape(), &out = c.output_shape();
-  const ConvSpec& s = c.spec();
-  const bool t = s.transposed;
-  const Shape& image = t ? out : in;
-  const Shape& cols = t ? in : out;
-  ref::ConvGeom g{in[0], image[1], cols[1], {1, 1, 1}, {1, 1, 1}, {1, 1, 1}, {1, 1, 1}, {0, 0, 0}, {1, 1, 1}};
-  for (int a = 3 - s.dims; a < 3; ++a) {
-    size_t i = size_t(2 + a - (3 - s.dims));
-    g.image[a] = image[i], g.cols[a] = cols[i], g.k[a] = s.kernel[a], g.s[a] = s.stride[a], g.p[a] = s.padding[a];
-    g.d[a] = s.dilation[a];
-  }
-  return g;
-}
-
 void check_conv(const ConvSpec& spec, const Shape& input, int64_t cout, bool bias, GemmVariant v) {
   Context& ctx = test::context();
   Conv conv(ctx, spec, input, cout, v);
-  const ref::ConvGeom g = geom(conv);
   const Shape &ys = conv.output_shape(), &ws = conv.weight_shape();
   const int64_t bias_n = ys[1];
   auto x = test::random_values(size_t(shape_numel(input)), 11), w = test::random_values(size_t(shape_numel(ws)), 12);
@@ -47,15 +31,9 @@ void check_conv(const ConvSpec& spec, const Shape& input, int64_t cout, bool bia
 
   std::vector<float> y(size_t(shape_numel(ys))), gx(x.size()), gw(w.size()), gb(b.size());
   std::span<const float> bspan = bias ? std::span<const float>(b) : std::span<const float>();
-  if (spec.transposed) {
-    ref::conv_transpose_forward(g, x, w, bspan, y);
-    ref::conv_transpose_backward_data(g, gy, w, gx);
-    ref::conv_transpose_backward_weight(g, x, gy, gw, gb);
-  } else {
-    ref::conv_forward(g, x, w, bspan, y);
-    ref::conv_backward_data(g, gy, w, gx);
-    ref::conv_backward_weight(g, x, gy, gw, gb);
-  }
+  ref::conv_forward(conv, x, w, bspan, y);
+  ref::conv_backward_data(conv, gy, w, gx);
+  ref::conv_backward_weight(conv, x, gy, gw, gb);
   INFO(spec.describe() << " on " << shape_string(input) << " -> " << cout << (bias ? " bias " : " ")
                        << kernels::gemm_variant_name(v));
   const double tol = 2e-6 * std::sqrt(double(conv.flops() / double(shape_numel(ys)))) + 1e-5;
@@ -109,7 +87,7 @@ TEST_CASE("Convolutions refuse bad shapes before recording", "[kernels][conv]") 
   Tensor wrong = Tensor::empty(ctx, {4, 3, 5, 5});
   Recorder rec(ctx);
   CHECK_THROWS_WITH(conv.forward(rec, x, wrong, Tensor(), y),
-                    Catch::Contains("conv forward: weight is 4x3x5x5, expected 4x3x3x3 (conv2d k3,3 s1,1 p1,1 d1,1 on 2x3x8x8 -> 2x4x8x8)"));
+                    Catch::Contains("conv forward: weight is 4x3x5x5, expected 4x3x3x3 (conv2d k3 s1 p1 d1 on 2x3x8x8 -> 2x4x8x8)"));
   CHECK_THROWS_WITH(conv.backward_data(rec, x, w, x), Catch::Contains("conv backward_data: output gradient is 2x3x8x8, expected 2x4x8x8"));
   CHECK(rec.dispatches() == 0);
 }

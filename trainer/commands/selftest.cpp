@@ -1,5 +1,6 @@
 // `nvs selftest [--size N]`: runs the device's kernels against the CPU references and times a
 // GEMM, so a new user sees in seconds that the engine works on their device.
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -8,6 +9,7 @@
 #include "commands.hpp"
 #include "engine/context.hpp"
 #include "engine/error.hpp"
+#include "kernels/conv.hpp"
 #include "kernels/elementwise.hpp"
 #include "kernels/gemm.hpp"
 #include "kernels/reference.hpp"
@@ -44,6 +46,33 @@ static bool check_gemm(Context& ctx, std::mt19937& rng, bool ta, bool tb, int M,
   return ok;
 }
 
+// A 3-D convolution with bias, all three passes: the implicit-GEMM core the model runs on.
+static bool check_conv(Context& ctx, std::mt19937& rng) {
+  const kernels::ConvSpec spec = kernels::ConvSpec::conv3d(3, 1, 1);
+  kernels::Conv conv(ctx, spec, {2, 5, 6, 7, 5}, 9);
+  const Shape &xs = conv.input_shape(), &ys = conv.output_shape(), &ws = conv.weight_shape();
+  auto x = random_values(size_t(shape_numel(xs)), rng), w = random_values(size_t(shape_numel(ws)), rng);
+  auto b = random_values(size_t(ys[1]), rng), gy = random_values(size_t(shape_numel(ys)), rng);
+  Tensor X = Tensor::from(ctx, xs, x), W = Tensor::from(ctx, ws, w), B = Tensor::from(ctx, {ys[1]}, b);
+  Tensor GY = Tensor::from(ctx, ys, gy), Y = Tensor::empty(ctx, ys), GX = Tensor::empty(ctx, xs);
+  Tensor GW = Tensor::empty(ctx, ws), GB = Tensor::empty(ctx, {ys[1]});
+  Recorder rec(ctx);
+  conv.forward(rec, X, W, B, Y);
+  conv.backward_data(rec, GY, W, GX);
+  conv.backward_weight(rec, X, GY, GW, GB);
+  rec.run();
+  std::vector<float> y(size_t(shape_numel(ys))), gx(x.size()), gw(w.size()), gb(b.size());
+  ref::conv_forward(conv, x, w, b, y);
+  ref::conv_backward_data(conv, gy, w, gx);
+  ref::conv_backward_weight(conv, x, gy, gw, gb);
+  const double err = std::max({max_rel_error(Y.download(), y), max_rel_error(GX.download(), gx),
+                               max_rel_error(GW.download(), gw), max_rel_error(GB.download(), gb)});
+  const bool ok = err < 1e-5;
+  std::printf("  %s %s -> %s, forward and both backward passes: max relative error %.2e %s\n", spec.describe().c_str(),
+              shape_string(xs).c_str(), shape_string(ys).c_str(), err, ok ? "ok" : "FAILED");
+  return ok;
+}
+
 void add_selftest(CLI::App& app, Common& common) {
   auto* cmd = app.add_subcommand("selftest", "Check the device's kernels against CPU references and time a GEMM");
   auto size = std::make_shared<int>(1024);
@@ -59,6 +88,7 @@ void add_selftest(CLI::App& app, Common& common) {
     bool ok = true;
     for (int t = 0; t < 4; ++t) ok &= check_gemm(ctx, rng, t & 1, t & 2, 257, 131, 67);
     ok &= check_gemm(ctx, rng, false, false, 64, 64, 64);
+    ok &= check_conv(ctx, rng);
 
     {
       auto x = random_values(100003, rng);
