@@ -29,16 +29,18 @@ void pointwise(Recorder& rec, const char* op, Act a, bool backward, const Tensor
   Context& ctx = rec.context();
   AlignedArg ga = aligned_arg(in, Access::Read), go = aligned_arg(out, Access::Write);
   AlignedArg gg = g ? aligned_arg(*g, Access::Read) : ga;
+  const bool v4 = in.numel() % 4 == 0 && ga.offset % 4 == 0 && gg.offset % 4 == 0 && go.offset % 4 == 0;
+  const int32_t w = v4 ? 4 : 1;
   struct {
     int32_t n;
     float param, scale;
     int32_t a_off, g_off, o_off;
-  } p{int32_t(in.numel()), param, s, int32_t(ga.offset), int32_t(gg.offset), int32_t(go.offset)};
+  } p{int32_t(in.numel()) / w, param, s, int32_t(ga.offset) / w, int32_t(gg.offset) / w, int32_t(go.offset) / w};
   constexpr uint32_t kLocal = 256;
-  auto grid = grid_1d(ctx, uint64_t(in.numel()), kLocal);
-  const std::string name = std::string(act_name(a)) + (backward ? "_backward" : "_forward");
+  auto grid = grid_1d(ctx, uint64_t(p.n), kLocal);
+  const std::string name = std::string(act_name(a)) + (backward ? "_backward" : "_forward") + (v4 ? "_vec4" : "");
   rec.dispatch(pipeline(ctx, "pointwise", name, {BindingKind::Storage, BindingKind::Storage, BindingKind::Storage},
-                        {kLocal, uint32_t(a), backward ? 1u : 0u}, sizeof p),
+                        {kLocal, uint32_t(a), backward ? 1u : 0u, v4 ? 1u : 0u}, sizeof p),
                {ga.arg, gg.arg, go.arg}, p, grid.x, grid.y);
 }
 

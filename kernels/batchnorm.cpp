@@ -61,20 +61,7 @@ void BatchNorm::forward(Recorder& rec, const Tensor& x, const Tensor& gamma, con
   }
   stats(rec, training ? 0 : 1, gamma, beta, running_mean, running_var, Tensor(), Tensor(), 0.0f);
   trained_ = training;
-  Context& ctx = rec.context();
-  AlignedArg gx = aligned_arg(x, Access::Read), gs = aligned_arg(stats_, Access::Read), go = aligned_arg(y, Access::Write);
-  struct {
-    int32_t total, channels, spatial;
-    float param, n;
-    int32_t x_off, st_off, g_off, o_off;
-  } p{int32_t(x.numel()), int32_t(channels()), int32_t(n / shape_[0]), act_param_, float(n), int32_t(gx.offset), int32_t(gs.offset),
-      0, int32_t(go.offset)};
-  constexpr uint32_t kLocal = 256;
-  auto grid = grid_1d(ctx, uint64_t(x.numel()), kLocal);
-  std::vector<BindingKind> kinds(4, BindingKind::Storage);
-  rec.dispatch(pipeline(ctx, "batchnorm_apply", std::string("batchnorm_") + act_name(act_) + "_forward", kinds,
-                        {kLocal, uint32_t(act_), 0u, 1u}, sizeof p),
-               {gx.arg, gs.arg, gx.arg, go.arg}, p, grid.x, grid.y);
+  apply(rec, false, x, x, y);
 }
 
 void BatchNorm::backward(Recorder& rec, const Tensor& x, const Tensor& y, const Tensor& gy, const Tensor& gx, const Tensor& dgamma,
@@ -88,24 +75,33 @@ void BatchNorm::backward(Recorder& rec, const Tensor& x, const Tensor& y, const 
   if (act_ != Act::Identity) check("backward", "output", y, shape_);
   const Tensor& g = act_ == Act::Identity ? gy : g_;
   if (act_ != Act::Identity) activation_backward(rec, act_, y, gy, g_, act_param_);
-  const int64_t n = shape_numel(shape_) / channels();
   Tensor s0 = stats_.slice(5, 6).reshape(c), s1 = stats_.slice(6, 7).reshape(c), mean = stats_.slice(0, 1).reshape(c);
   channel_dot(rec, x.reshape({shape_[0], shape_[1], -1}), g.reshape({shape_[0], shape_[1], -1}), mean, s0, s1, 1.0f);
   stats(rec, 2, Tensor(), Tensor(), Tensor(), Tensor(), dgamma, dbeta, accumulate ? 1.0f : 0.0f);
+  apply(rec, true, x, g, gx);
+}
+
+void BatchNorm::apply(Recorder& rec, bool backward, const Tensor& x, const Tensor& g, const Tensor& out) const {
   Context& ctx = rec.context();
   AlignedArg ax = aligned_arg(x, Access::Read), as = aligned_arg(stats_, Access::Read), ag = aligned_arg(g, Access::Read);
-  AlignedArg ao = aligned_arg(gx, Access::Write);
+  AlignedArg ao = aligned_arg(out, Access::Write);
+  const int64_t spatial = shape_numel(shape_) / (shape_[0] * channels());
+  const bool v4 = spatial % 4 == 0 && ax.offset % 4 == 0 && ag.offset % 4 == 0 && ao.offset % 4 == 0;
+  const int32_t w = v4 ? 4 : 1;
   struct {
-    int32_t total, channels, spatial;
+    int32_t total, channels;
     float param, n;
     int32_t x_off, st_off, g_off, o_off;
-  } p{int32_t(x.numel()), int32_t(channels()), int32_t(n / shape_[0]), act_param_, float(n), int32_t(ax.offset), int32_t(as.offset),
-      int32_t(ag.offset), int32_t(ao.offset)};
+    FastDivisor div_spatial, div_channels;
+  } p{int32_t(x.numel() / w), int32_t(channels()), act_param_, float(shape_numel(shape_) / channels()), int32_t(ax.offset) / w,
+      int32_t(as.offset), int32_t(ag.offset) / w, int32_t(ao.offset) / w, fast_divisor(uint32_t(spatial / w)),
+      fast_divisor(uint32_t(channels()))};
   constexpr uint32_t kLocal = 256;
-  auto grid = grid_1d(ctx, uint64_t(x.numel()), kLocal);
-  std::vector<BindingKind> kinds(4, BindingKind::Storage);
-  rec.dispatch(pipeline(ctx, "batchnorm_apply", trained_ ? "batchnorm_backward_train" : "batchnorm_backward_eval", kinds,
-                        {kLocal, 0u, 1u, trained_ ? 1u : 0u}, sizeof p),
+  auto grid = grid_1d(ctx, uint64_t(p.total), kLocal);
+  const std::string name = std::string("batchnorm_") + (backward ? (trained_ ? "backward_train" : "backward_eval")
+                                                                 : std::string(act_name(act_)) + "_forward") + (v4 ? "_vec4" : "");
+  rec.dispatch(pipeline(ctx, "batchnorm_apply", name, std::vector<BindingKind>(4, BindingKind::Storage),
+                        {kLocal, backward ? 0u : uint32_t(act_), backward ? 1u : 0u, trained_ ? 1u : 0u, v4 ? 1u : 0u}, sizeof p),
                {ax.arg, as.arg, ag.arg, ao.arg}, p, grid.x, grid.y);
 }
 

@@ -27,6 +27,8 @@ class BatchNorm {
 
  private:
   void check(const char* pass, const char* what, const Tensor& t, const Shape& want) const;
+  // y = act(x scale + shift), or gx from g (the gradient behind the activation).
+  void apply(Recorder& rec, bool backward, const Tensor& x, const Tensor& g, const Tensor& out) const;
   void stats(Recorder& rec, int mode, const Tensor& gamma, const Tensor& beta, const Tensor& rm, const Tensor& rv,
              const Tensor& dgamma, const Tensor& dbeta, float accumulate);
   Shape shape_;

@@ -1,6 +1,7 @@
 #include "pool.hpp"
 
 #include "dispatch.hpp"
+#include "elementwise.hpp"
 
 namespace nvs::kernels {
 
@@ -30,19 +31,22 @@ void MaxPool::record(Recorder& rec, bool backward, const Tensor& src, const Tens
   Context& ctx = rec.context();
   AlignedArg s = aligned_arg(src, Access::Read), d = aligned_arg(dst, Access::Write);
   AlignedArg a = aligned_arg(argmax_, backward ? Access::Read : Access::Write);
-  // dst's plane, slice and row sizes divide its flat index into coordinates.
-  const std::array<int64_t, 3>& dd = backward ? id_ : od_;
+  const bool scatter = backward && s_[0] >= k_[0] && s_[1] >= k_[1] && s_[2] >= k_[2];
+  if (scatter) fill(rec, dst, 0.0f);
+  // The plane, slice and row sizes of what the invocations run over divide the flat index.
+  const std::array<int64_t, 3>& dd = backward && !scatter ? id_ : od_;
   struct {
     int32_t total, id, ih, iw, od, oh, ow, src_off, arg_off, dst_off;
     FastDivisor div_plane, div_slice, div_row;
-  } p{int32_t(dst.numel()), int32_t(id_[0]), int32_t(id_[1]), int32_t(id_[2]), int32_t(od_[0]), int32_t(od_[1]),
+  } p{int32_t(shape_numel(backward && !scatter ? in_ : out_)), int32_t(id_[0]), int32_t(id_[1]), int32_t(id_[2]), int32_t(od_[0]), int32_t(od_[1]),
       int32_t(od_[2]), int32_t(s.offset), int32_t(a.offset), int32_t(d.offset),
       fast_divisor(uint32_t(dd[0] * dd[1] * dd[2])), fast_divisor(uint32_t(dd[1] * dd[2])), fast_divisor(uint32_t(dd[2]))};
   constexpr uint32_t kLocal = 256;
-  auto grid = grid_1d(ctx, uint64_t(dst.numel()), kLocal);
+  auto grid = grid_1d(ctx, uint64_t(p.total), kLocal);
   std::vector<uint32_t> spec{kLocal, backward ? 1u : 0u};
   for (const auto* v : {&k_, &s_, &p_})
     for (int64_t e : *v) spec.push_back(uint32_t(e));
+  spec.push_back(scatter ? 1u : 0u);
   rec.dispatch(pipeline(ctx, "maxpool", backward ? "maxpool_backward" : "maxpool_forward",
                         {BindingKind::Storage, BindingKind::Storage, BindingKind::Storage}, spec, sizeof p),
                {s.arg, a.arg, d.arg}, p, grid.x, grid.y);

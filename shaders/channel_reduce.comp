@@ -9,8 +9,13 @@
 #include "common.glsl"
 layout(local_size_x_id = 0) in;
 layout(constant_id = 1) const int MODE = 0;
+// VEC4: spatial size and the a / b offsets are multiples of 4, read as vec4 (llvmpipe loads
+// storage buffers lane by lane: a vec4 per lane is four times the data per load).
+layout(constant_id = 2) const bool VEC4 = false;
 layout(binding = 0) readonly buffer A { float a[]; };
 layout(binding = 1) readonly buffer B { float b[]; };
+layout(binding = 0) readonly buffer A4 { vec4 a4[]; };
+layout(binding = 1) readonly buffer B4 { vec4 b4[]; };
 layout(binding = 2) readonly buffer Mean { float mean[]; };
 layout(binding = 3) buffer S0 { float s0[]; };
 layout(binding = 4) buffer S1 { float s1[]; };
@@ -25,19 +30,22 @@ shared vec2 partial[L];
 void main() {
   const int c = int(gl_WorkGroupID.x), lane = int(gl_LocalInvocationID.x);
   const float m = MODE == 0 ? 0.0 : mean[p.mean_off + c];
-  vec2 acc = vec2(0);
+  vec4 acc0 = vec4(0), acc1 = vec4(0);
+  const int w = VEC4 ? 4 : 1, len = p.spatial / w;
   for (int n = 0; n < p.batch; ++n) {
-    const int base = (n * p.channels + c) * p.spatial;
-    for (int s = lane; s < p.spatial; s += L) {
-      const float av = a[p.a_off + base + s];
-      if (MODE == 0) acc.x += av;
-      else if (MODE == 1) acc.x += (av - m) * (av - m);
+    const int base = (n * p.channels + c) * len;
+    for (int s = lane; s < len; s += L) {
+      const vec4 av = VEC4 ? a4[(p.a_off >> 2) + base + s] : vec4(a[p.a_off + base + s], m, m, m);
+      if (MODE == 0) acc0 += VEC4 ? av : vec4(av.x, 0, 0, 0);
+      else if (MODE == 1) acc0 += (av - m) * (av - m);
       else {
-        const float bv = b[p.b_off + base + s];
-        acc += vec2(bv, bv * (av - m));
+        const vec4 bv = VEC4 ? b4[(p.b_off >> 2) + base + s] : vec4(b[p.b_off + base + s], 0, 0, 0);
+        acc0 += bv;
+        acc1 += bv * (av - m);
       }
     }
   }
+  const vec2 acc = vec2(dot(acc0, vec4(1)), dot(acc1, vec4(1)));
   partial[lane] = acc;
   barrier();
   for (int w = L / 2; w > 0; w /= 2) {

@@ -19,6 +19,9 @@ layout(constant_id = 7) const int SW = 1;
 layout(constant_id = 8) const int PD = 0;
 layout(constant_id = 9) const int PH = 0;
 layout(constant_id = 10) const int PW = 0;
+// Backward where windows do not overlap (stride >= kernel): dst was zeroed, and each output
+// puts its gradient at its argmax; otherwise each input gathers from its windows.
+layout(constant_id = 11) const bool SCATTER = false;
 layout(binding = 0) readonly buffer In { float src[]; };  // forward: x; backward: gy
 layout(binding = 1) buffer Arg { int argmax[]; };        // per output: index into the input plane
 layout(binding = 2) writeonly buffer Out { float dst[]; };  // forward: y; backward: gx
@@ -32,6 +35,11 @@ layout(push_constant) uniform Push {
 void main() {
   const int i = int(flat_index());
   if (i >= p.total) return;
+  if (BACKWARD && SCATTER) {  // i runs over the outputs
+    const int plane = int(fast_div(uint(i), p.div_plane));
+    dst[p.dst_off + plane * p.id * p.ih * p.iw + argmax[p.arg_off + i]] = src[p.src_off + i];
+    return;
+  }
   // dst coordinates: plane, z, y, x.
   const int plane = int(fast_div(uint(i), p.div_plane));
   const int at = i - plane * (BACKWARD ? p.id * p.ih * p.iw : p.od * p.oh * p.ow);

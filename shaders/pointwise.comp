@@ -7,13 +7,28 @@
 layout(local_size_x_id = 0) in;
 layout(constant_id = 1) const int ACT = 0;
 layout(constant_id = 2) const bool BACKWARD = false;
+// VEC4: four elements per invocation through vec4 views of the same buffers, for sizes and
+// offsets that are multiples of 4. llvmpipe loads and stores storage buffers lane by lane,
+// so a vec4 per lane moves four times the data per access.
+layout(constant_id = 3) const bool VEC4 = false;
 layout(binding = 0) readonly buffer A { float a[]; };
 layout(binding = 1) readonly buffer G { float g[]; };
 layout(binding = 2) writeonly buffer Out { float o[]; };
-layout(push_constant) uniform Push { int n; float param, scale; int a_off, g_off, o_off; } p;
+layout(binding = 0) readonly buffer A4 { vec4 a4[]; };
+layout(binding = 1) readonly buffer G4 { vec4 g4[]; };
+layout(binding = 2) writeonly buffer Out4 { vec4 o4[]; };
+layout(push_constant) uniform Push { int n; float param, scale; int a_off, g_off, o_off; } p;  // in vec4s when VEC4
+
 void main() {
   const int i = int(flat_index());
   if (i >= p.n) return;
+  if (VEC4) {
+    const vec4 v = a4[p.a_off + i];
+    vec4 r;
+    [[unroll]] for (int j = 0; j < 4; ++j) r[j] = BACKWARD ? act_grad(ACT, v[j], p.param) : p.scale * act(ACT, v[j], p.param);
+    o4[p.o_off + i] = BACKWARD ? g4[p.g_off + i] * r : r;
+    return;
+  }
   const float v = a[p.a_off + i];
   o[p.o_off + i] = BACKWARD ? g[p.g_off + i] * act_grad(ACT, v, p.param) : p.scale * act(ACT, v, p.param);
 }

@@ -6,6 +6,7 @@
 #include "engine/error.hpp"
 #include "kernels/activation.hpp"
 #include "kernels/batchnorm.hpp"
+#include "kernels/dispatch.hpp"
 #include "kernels/linear.hpp"
 #include "kernels/loss.hpp"
 #include "kernels/optimizer.hpp"
@@ -314,4 +315,23 @@ TEST_CASE("Bandwidth-bound kernels refuse bad shapes before recording", "[kernel
   CHECK_THROWS_WITH(iou_counts(rec, a, b, {0.5f}, c3), Catch::Contains("iou: pred 2x3x4x4 and target 2x3x4x5 differ"));
   CHECK_THROWS_WITH(Linear(ctx, 2, 0, 3), Catch::Contains("linear: zero-sized layer: batch 2, 0 -> 3"));
   CHECK(rec.dispatches() == 0);
+}
+
+TEST_CASE("fast_div's multiply-and-shift constants divide every 31-bit number exactly", "[kernels][ops]") {
+  std::mt19937 rng(7);
+  std::vector<uint32_t> divisors;
+  for (uint32_t d = 1; d <= 4100; ++d) divisors.push_back(d);
+  for (int i = 0; i < 2000; ++i) divisors.push_back(1 + rng() % 0x7fffffffu);
+  for (uint32_t e = 0; e <= 31; ++e) divisors.push_back(1u << e), divisors.push_back((1u << e) + 1), divisors.push_back((1u << e) - 1 + (e == 0));
+  for (uint32_t d : divisors) {
+    if (d > (1u << 31)) continue;  // numerators are below 2^31: larger divisors are not needed
+    const FastDivisor f = fast_divisor(d);
+    for (uint32_t a : {0u, 1u, d - 1, d, d + 1, 2 * d - 1, 0x7fffffffu, 0x7ffffffeu, uint32_t(rng() % 0x80000000u),
+                       uint32_t(rng() % 0x80000000u)}) {
+      if (a > 0x7fffffffu) continue;
+      INFO(a << " / " << d);
+      REQUIRE(fast_div(a, f) == a / d);
+    }
+  }
+  CHECK_THROWS_WITH(fast_divisor(0), Catch::Contains("fast_divisor: divisor 0 out of range"));
 }
