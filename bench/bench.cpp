@@ -38,6 +38,12 @@ void Suite::add(Result r) {
   results_.push_back(std::move(r));
 }
 
+void Suite::skip(const std::string& name, const std::string& pass, const std::string& shape, const std::string& reason) {
+  std::printf("%-18s %-16s %-22s skipped: %s\n", name.c_str(), pass.c_str(), shape.c_str(), reason.c_str());
+  std::fflush(stdout);
+  skipped_.push_back({{"name", name}, {"pass", pass}, {"shape", shape}, {"reason", reason}});
+}
+
 nlohmann::json Suite::json() const {
   nlohmann::json out = {{"device", ctx_.profile().name}, {"device_type", device_type_name(ctx_.profile().type)},
                         {"driver", ctx_.profile().driver}, {"results", nlohmann::json::array()}};
@@ -49,6 +55,7 @@ nlohmann::json Suite::json() const {
     j.update(r.extra);
     out["results"].push_back(j);
   }
+  out["skipped"] = skipped_;
   return out;
 }
 

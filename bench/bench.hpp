@@ -44,12 +44,16 @@ class Suite {
   bool wanted(const std::string& name, const std::string& pass) const;
   bool wanted(const std::string& name, std::initializer_list<const char*> passes) const;  // any of them
   void add(Result r);  // prints a line and keeps the result
+  // A benchmark the device cannot run (a buffer over its limits, say): printed and listed in
+  // the JSON's "skipped" with the reason, and the suite goes on.
+  void skip(const std::string& name, const std::string& pass, const std::string& shape, const std::string& reason);
   nlohmann::json json() const;
 
  private:
   Context& ctx_;
   Options opts_;
   std::vector<Result> results_;
+  nlohmann::json skipped_ = nlohmann::json::array();
 };
 
 // Each file of benchmarks registers one function.

@@ -4,6 +4,7 @@
 #include <random>
 
 #include "bench.hpp"
+#include "engine/error.hpp"
 #include "engine/recorder.hpp"
 #include "kernels/activation.hpp"
 #include "kernels/batchnorm.hpp"
@@ -36,10 +37,16 @@ void time_pass(Suite& s, const std::string& name, const char* pass, const std::s
   if (!s.wanted(name, pass)) return;
   Recorder rec(s.context());
   const int runs = s.options().runs;
-  const double ms = median_ms(runs, [&] {
-    device(rec);
-    rec.run();
-  });
+  double ms;
+  try {
+    ms = median_ms(runs, [&] {
+      device(rec);
+      rec.run();
+    });
+  } catch (const Error& e) {
+    s.skip(name, pass, shape, e.what());
+    return;
+  }
   const double ref_ms = median_ms(std::min(runs, 3), cpu);
   Result r{name, pass, shape, ms, runs, std::nullopt, std::nullopt, Reference{ref_name, ref_ms}};
   if (flops > 0) r.gflops = flops / ms * 1e-6, r.extra["reference_gflops"] = flops / ref_ms * 1e-6;
@@ -262,7 +269,12 @@ void kernel_benchmarks(Suite& s) {
   };
   for (const ConvCase& c : convs) {
     const std::string name = c.spec.transposed ? "conv_transpose3d" : c.spec.dims == 2 ? "conv2d" : "conv3d";
-    if (s.wanted(name, "forward") || s.wanted(name, "backward_data") || s.wanted(name, "backward_weight")) conv_bench(s, c);
+    if (!s.wanted(name, {"forward", "backward_data", "backward_weight"})) continue;
+    try {
+      conv_bench(s, c);
+    } catch (const Error& e) {  // planning it already needs more than the device allows
+      s.skip(name, "all", std::string(c.preset) + " " + c.spec.describe() + " " + shape_string(c.input), e.what());
+    }
   }
   linear_bench(s, "small", 22, 8192, 2048);  // the refiner's bottleneck over 22 fused pairs
   linear_bench(s, "paper", 1, 8192, 2048);
