@@ -34,6 +34,15 @@ std::string ConvSpec::describe() const {
 
 namespace {
 
+// The texel variant's block: WY x WX invocations of TM rows x TN columns each.
+struct Texel {
+  static constexpr uint32_t WY = 4, TM = 32, TN = 16;
+  // Columns per workgroup: 128, or 32 when N is at most 32 (a linear layer's batch, say), so
+  // a narrow product does not leave three quarters of every block idle. (A second width, not
+  // one per N: each is another 15-45 s llvmpipe compile.)
+  static uint32_t columns(int64_t N) { return N <= 32 ? 2 * TN : 8 * TN; }
+};
+
 using Axes = std::array<int64_t, 3>;  // z, y, x
 int64_t prod(const Axes& a) { return a[0] * a[1] * a[2]; }
 int64_t round4(int64_t v) { return (v + 3) / 4 * 4; }
@@ -81,6 +90,7 @@ struct Layout {
 struct Pass {
   int64_t M = 0, N = 0, K = 0, lda = 0;
   std::vector<int32_t> a_index;  // gather table for A (M x lda), -1 = 0
+  bool a_is_w = false;           // the table is the identity: A is the weight as it is
   std::vector<int32_t> b_start;  // row (column with trans_b) starts of op(B), in elements
   bool trans_b = false, grid = true;
   int64_t split = 1, k_chunk = 0;
@@ -220,7 +230,7 @@ void Conv::Impl::plan() {
   wgt.M = G.cout, wgt.N = G.cin * taps, wgt.K = G.batch * X.g3(), wgt.lda = D.cs;
   wgt.trans_b = true, wgt.grid = false;
   // Split K over workgroups when the output alone would leave the device idle.
-  const int64_t bm = texel() ? 128 : 64, bn = texel() ? 128 : 64;
+  const int64_t bm = texel() ? Texel::WY * Texel::TM : 64, bn = texel() ? Texel::columns(wgt.N) : 64;
   const int64_t groups = ((wgt.M + bm - 1) / bm) * ((wgt.N + bn - 1) / bn);
   const int64_t want = ctx.profile().type == DeviceType::Cpu ? 16 : 256;
   wgt.split = std::clamp<int64_t>((want + groups - 1) / groups, 1, std::max<int64_t>(1, wgt.K / 512));
@@ -242,7 +252,9 @@ void Conv::Impl::finish(Pass& pass, Layout& b_layout) {
     if (texel()) o = int32_t(o % 4 * (b_layout.len / 4) + o / 4);
   for (int64_t v : {pass.M, pass.N, pass.K, pass.lda, int64_t(b_layout.floats())})
     if (v > INT32_MAX / 2) fail(spec.describe(), "too large for 32-bit indexing (" + shapes() + ")");
-  pass.a_index_t = int_tensor(ctx, pass.a_index);
+  pass.a_is_w = true;
+  for (size_t i = 0; i < pass.a_index.size() && pass.a_is_w; ++i) pass.a_is_w = pass.a_index[i] == int32_t(i);
+  if (!pass.a_is_w) pass.a_index_t = int_tensor(ctx, pass.a_index);
   pass.b_start_t = int_tensor(ctx, pass.b_start);
   pass.a_index.clear(), pass.b_start.clear();
   ConvPush& p = pass.push;
@@ -269,11 +281,17 @@ void Conv::Impl::regrid(Recorder& rec, const Layout& l, const Tensor& src, const
                {s.arg, d.arg}, p, grid.x, grid.y);
 }
 
-// C (+)= A B of one pass, A gathered from w into scratch_w.
+// C (+)= A B of one pass, A gathered from w into scratch_w, or w itself when that is A and
+// the variant can bind it where it is (texel reads need whole texels: an offset that is a
+// multiple of 4 elements; otherwise it is copied).
 void Conv::Impl::run(Recorder& rec, const Pass& pass, const Tensor& w, const Tensor& b_operand, const Tensor& c,
                      const Tensor& bias, float beta) const {
-  Tensor a = scratch_w.slice(0, pass.M * pass.lda);
-  {
+  const bool tx = texel();
+  const BindingKind ab = tx ? BindingKind::Texel : BindingKind::Storage;
+  const bool direct = pass.a_is_w && (!tx || aligned_arg(w, Access::Read, ab).offset % 4 == 0);
+  Tensor a = direct ? w.reshape({w.numel()}) : scratch_w.slice(0, pass.M * pass.lda);
+  if (pass.a_is_w && !direct) copy(rec, w.reshape({w.numel()}), a);
+  if (!pass.a_is_w) {
     AlignedArg s = aligned_arg(w, Access::Read), d = aligned_arg(a, Access::Write);
     AlignedArg ix = aligned_arg(pass.a_index_t, Access::Read);
     struct {
@@ -283,8 +301,6 @@ void Conv::Impl::run(Recorder& rec, const Pass& pass, const Tensor& w, const Ten
     rec.dispatch(pipeline(ctx, "gather", "gather", {BindingKind::Storage, BindingKind::Storage, BindingKind::Storage}, {256}, sizeof p),
                  {s.arg, ix.arg, d.arg}, p, grid.x, grid.y);
   }
-  const bool tx = texel();
-  const BindingKind ab = tx ? BindingKind::Texel : BindingKind::Storage;
   AlignedArg ga = aligned_arg(a, Access::Read, ab), gb = aligned_arg(b_operand, Access::Read, ab);
   const bool split = pass.split > 1;
   Tensor dst = split ? scratch_partial : c;
@@ -298,10 +314,11 @@ void Conv::Impl::run(Recorder& rec, const Pass& pass, const Tensor& w, const Ten
   const std::vector<BindingKind> kinds{ab, ab, BindingKind::Storage, BindingKind::Storage, BindingKind::Storage};
   const std::string name = std::string(pass.trans_b ? "conv_weight" : "conv") + (tx ? "_texel" : "_tiled");
   if (tx) {
-    constexpr uint32_t WX = 8, WY = 4, TM = 32, TN = 16;
-    auto& pl = pipeline(ctx, "conv_texel", name, kinds, {WX, WY, 0, tb, TM, TN / 4, 0, grid_u, bias_u}, sizeof p);
-    rec.dispatch(pl, {ga.arg, gb.arg, gc.arg, gt.arg, gbias.arg}, p, uint32_t((pass.N + WX * TN - 1) / (WX * TN)),
-                 uint32_t((pass.M + WY * TM - 1) / (WY * TM)), uint32_t(pass.split));
+    const uint32_t cols = Texel::columns(pass.N), rows = Texel::WY * Texel::TM;
+    auto& pl = pipeline(ctx, "conv_texel", name, kinds,
+                        {cols / Texel::TN, Texel::WY, 0, tb, Texel::TM, Texel::TN / 4, 0, grid_u, bias_u}, sizeof p);
+    rec.dispatch(pl, {ga.arg, gb.arg, gc.arg, gt.arg, gbias.arg}, p, uint32_t((pass.N + cols - 1) / cols),
+                 uint32_t((pass.M + rows - 1) / rows), uint32_t(pass.split));
   } else {
     constexpr uint32_t WX = 16, WY = 16, BM = 64, BN = 64, BK = 16;
     auto& pl = pipeline(ctx, "conv_tiled", name, kinds, {WX, WY, 0, tb, BM, BN, BK, grid_u, bias_u}, sizeof p);
@@ -344,10 +361,11 @@ void Conv::Impl::eq_weight(Recorder& rec, const Tensor& x, const Tensor& gy, con
   const std::vector<BindingKind> kinds{ab, ab, BindingKind::Storage, BindingKind::Storage, BindingKind::Storage};
   const std::string name = tx ? "conv_weight_texel" : "conv_weight_tiled";
   if (tx) {
-    constexpr uint32_t WX = 8, WY = 4, TM = 32, TN = 16;
-    auto& pl = pipeline(ctx, "conv_texel", name, kinds, {WX, WY, 0, 1, TM, TN / 4, 0, 0, 0}, sizeof p);
-    rec.dispatch(pl, {ga.arg, gb.arg, gc.arg, gt.arg, gt.arg}, p, uint32_t((wgt.N + WX * TN - 1) / (WX * TN)),
-                 uint32_t((wgt.M + WY * TM - 1) / (WY * TM)), uint32_t(wgt.split));
+    const uint32_t cols = Texel::columns(wgt.N), rows = Texel::WY * Texel::TM;
+    auto& pl = pipeline(ctx, "conv_texel", name, kinds, {cols / Texel::TN, Texel::WY, 0, 1, Texel::TM, Texel::TN / 4, 0, 0, 0},
+                        sizeof p);
+    rec.dispatch(pl, {ga.arg, gb.arg, gc.arg, gt.arg, gt.arg}, p, uint32_t((wgt.N + cols - 1) / cols),
+                 uint32_t((wgt.M + rows - 1) / rows), uint32_t(wgt.split));
   } else {
     constexpr uint32_t WX = 16, WY = 16, BM = 64, BN = 64, BK = 16;
     auto& pl = pipeline(ctx, "conv_tiled", name, kinds, {WX, WY, 0, 1, BM, BN, BK, 0, 0}, sizeof p);

@@ -13,16 +13,25 @@ using kernels::GemmVariant;
 
 namespace {
 
-void check_conv(const ConvSpec& spec, const Shape& input, int64_t cout, bool bias, GemmVariant v) {
+// `values` in a tensor of `shape` that is a view `offset` elements into a larger buffer.
+Tensor view_at(Context& ctx, const Shape& shape, const std::vector<float>& values, int64_t offset) {
+  std::vector<float> padded(size_t(offset), 7.0f);
+  padded.insert(padded.end(), values.begin(), values.end());
+  padded.resize(padded.size() + 3, 7.0f);
+  return Tensor::from(ctx, {int64_t(padded.size())}, padded).slice(offset, offset + shape_numel(shape)).reshape(shape);
+}
+
+void check_conv(const ConvSpec& spec, const Shape& input, int64_t cout, bool bias, GemmVariant v, int64_t offset = 0) {
   Context& ctx = test::context();
   Conv conv(ctx, spec, input, cout, v);
   const Shape &ys = conv.output_shape(), &ws = conv.weight_shape();
   const int64_t bias_n = ys[1];
   auto x = test::random_values(size_t(shape_numel(input)), 11), w = test::random_values(size_t(shape_numel(ws)), 12);
   auto b = test::random_values(size_t(bias_n), 13), gy = test::random_values(size_t(shape_numel(ys)), 14);
-  Tensor X = Tensor::from(ctx, input, x), W = Tensor::from(ctx, ws, w), B = Tensor::from(ctx, {bias_n}, b);
-  Tensor GY = Tensor::from(ctx, ys, gy), Y = Tensor::empty(ctx, ys), GX = Tensor::empty(ctx, input);
-  Tensor GW = Tensor::empty(ctx, ws), GB = Tensor::empty(ctx, {bias_n});
+  Tensor X = view_at(ctx, input, x, offset), W = view_at(ctx, ws, w, offset), B = view_at(ctx, {bias_n}, b, offset);
+  Tensor GY = view_at(ctx, ys, gy, offset), Y = view_at(ctx, ys, std::vector<float>(size_t(shape_numel(ys))), offset);
+  Tensor GX = view_at(ctx, input, std::vector<float>(x.size()), offset);
+  Tensor GW = view_at(ctx, ws, std::vector<float>(w.size()), offset), GB = view_at(ctx, {bias_n}, std::vector<float>(b.size()), offset);
   Recorder rec(ctx);
   conv.forward(rec, X, W, bias ? B : Tensor(), Y);
   conv.backward_data(rec, GY, W, GX);
@@ -35,7 +44,7 @@ void check_conv(const ConvSpec& spec, const Shape& input, int64_t cout, bool bia
   ref::conv_backward_data(conv, gy, w, gx);
   ref::conv_backward_weight(conv, x, gy, gw, gb);
   INFO(spec.describe() << " on " << shape_string(input) << " -> " << cout << (bias ? " bias " : " ")
-                       << kernels::gemm_variant_name(v));
+                       << kernels::gemm_variant_name(v) << " offset " << offset);
   const double tol = 2e-6 * std::sqrt(double(conv.flops() / double(shape_numel(ys)))) + 1e-5;
   CHECK(test::max_scaled_error(Y.download(), y) < tol);
   CHECK(test::max_scaled_error(GX.download(), gx) < tol * 4);
@@ -73,6 +82,17 @@ const Case kCases[] = {
 TEST_CASE("Convolutions match the CPU reference in all three passes", "[kernels][conv]") {
   for (auto v : {GemmVariant::Texel, GemmVariant::Tiled})
     for (const Case& c : kCases) check_conv(c.spec, c.input, c.cout, c.bias, v);
+}
+
+TEST_CASE("Convolutions read and write views at any offset", "[kernels][conv]") {
+  // A weight that is the GEMM's A as it is (1 x 1) is read in place when aligned and copied
+  // when not; gathered ones (3 x 3) are read through the table either way.
+  for (auto v : {GemmVariant::Texel, GemmVariant::Tiled})
+    for (int64_t offset : {1, 4, 6}) {
+      check_conv(ConvSpec::conv2d(1), {3, 8, 5, 5}, 4, true, v, offset);
+      check_conv(ConvSpec::conv3d(3, 1, 1), {2, 3, 6, 5, 7}, 4, true, v, offset);
+      check_conv(ConvSpec::conv_transpose3d(4, 2, 1), {1, 5, 4, 4, 4}, 6, true, v, offset);
+    }
 }
 
 TEST_CASE("Convolutions refuse bad shapes before recording", "[kernels][conv]") {
