@@ -90,7 +90,9 @@ struct Layout {
 struct Pass {
   int64_t M = 0, N = 0, K = 0, lda = 0;
   std::vector<int32_t> a_index;  // gather table for A (M x lda), -1 = 0
-  bool a_is_w = false;           // the table is the identity: A is the weight as it is
+  // Where A comes from: gathered by the table, or the weight itself when the table is the
+  // identity (stored M x K) or its transpose (stored K x M, read with TRANS_A): no gather.
+  enum class ASource { Gather, Weight, WeightTransposed } a_source = ASource::Gather;
   std::vector<int32_t> b_start;  // row (column with trans_b) starts of op(B), in elements
   bool trans_b = false, grid = true;
   int64_t split = 1, k_chunk = 0;
@@ -252,13 +254,22 @@ void Conv::Impl::finish(Pass& pass, Layout& b_layout) {
     if (texel()) o = int32_t(o % 4 * (b_layout.len / 4) + o / 4);
   for (int64_t v : {pass.M, pass.N, pass.K, pass.lda, int64_t(b_layout.floats())})
     if (v > INT32_MAX / 2) fail(spec.describe(), "too large for 32-bit indexing (" + shapes() + ")");
-  pass.a_is_w = true;
-  for (size_t i = 0; i < pass.a_index.size() && pass.a_is_w; ++i) pass.a_is_w = pass.a_index[i] == int32_t(i);
-  if (!pass.a_is_w) pass.a_index_t = int_tensor(ctx, pass.a_index);
+  // (The weight pass has no table: its A is the output gradient.)
+  const bool table = !pass.a_index.empty();
+  bool same = table && pass.lda == pass.K, transposed = table && (!texel() || pass.M % 4 == 0);  // texel: whole texels
+  for (int64_t m = 0; m < pass.M && (same || transposed); ++m)
+    for (int64_t k = 0; k < pass.lda; ++k) {
+      const int32_t ix = pass.a_index[size_t(m * pass.lda + k)];
+      same = same && ix == int32_t(m * pass.K + k);
+      transposed = transposed && ix == (k < pass.K ? int32_t(k * pass.M + m) : -1);
+    }
+  pass.a_source = same ? Pass::ASource::Weight : transposed ? Pass::ASource::WeightTransposed : Pass::ASource::Gather;
+  if (pass.a_source == Pass::ASource::Gather) pass.a_index_t = int_tensor(ctx, pass.a_index);
   pass.b_start_t = int_tensor(ctx, pass.b_start);
   pass.a_index.clear(), pass.b_start.clear();
   ConvPush& p = pass.push;
-  p.M = int32_t(pass.M), p.N = int32_t(pass.N), p.K = int32_t(pass.K), p.lda = int32_t(pass.lda), p.ldb = 0;
+  p.M = int32_t(pass.M), p.N = int32_t(pass.N), p.K = int32_t(pass.K), p.ldb = 0;
+  p.lda = int32_t(pass.a_source == Pass::ASource::WeightTransposed ? pass.M : pass.lda);
   p.ldc = int32_t(pass.N), p.alpha = 1.0f;
   p.k_chunk = int32_t(pass.split > 1 ? pass.k_chunk : round4(pass.K) + 64);
   if (!pass.grid) p.ob = int32_t(pass.M * pass.N);  // between split-K slices
@@ -288,10 +299,11 @@ void Conv::Impl::run(Recorder& rec, const Pass& pass, const Tensor& w, const Ten
                      const Tensor& bias, float beta) const {
   const bool tx = texel();
   const BindingKind ab = tx ? BindingKind::Texel : BindingKind::Storage;
-  const bool direct = pass.a_is_w && (!tx || aligned_arg(w, Access::Read, ab).offset % 4 == 0);
-  Tensor a = direct ? w.reshape({w.numel()}) : scratch_w.slice(0, pass.M * pass.lda);
-  if (pass.a_is_w && !direct) copy(rec, w.reshape({w.numel()}), a);
-  if (!pass.a_is_w) {
+  const bool from_w = pass.a_source != Pass::ASource::Gather;
+  const bool direct = from_w && (!tx || aligned_arg(w, Access::Read, ab).offset % 4 == 0);
+  Tensor a = direct ? w.reshape({w.numel()}) : scratch_w.slice(0, from_w ? w.numel() : pass.M * pass.lda);
+  if (from_w && !direct) copy(rec, w.reshape({w.numel()}), a);
+  if (!from_w) {
     AlignedArg s = aligned_arg(w, Access::Read), d = aligned_arg(a, Access::Write);
     AlignedArg ix = aligned_arg(pass.a_index_t, Access::Read);
     struct {
@@ -311,17 +323,18 @@ void Conv::Impl::run(Recorder& rec, const Pass& pass, const Tensor& w, const Ten
   p.beta = split ? 0.0f : beta;
   p.a_off = int32_t(ga.offset), p.b_off = int32_t(gb.offset), p.c_off = int32_t(gc.offset), p.bias_off = int32_t(gbias.offset);
   const uint32_t grid_u = pass.grid ? 1 : 0, bias_u = bias.defined() ? 1 : 0, tb = pass.trans_b ? 1 : 0;
+  const uint32_t ta = pass.a_source == Pass::ASource::WeightTransposed ? 1 : 0;
   const std::vector<BindingKind> kinds{ab, ab, BindingKind::Storage, BindingKind::Storage, BindingKind::Storage};
   const std::string name = std::string(pass.trans_b ? "conv_weight" : "conv") + (tx ? "_texel" : "_tiled");
   if (tx) {
     const uint32_t cols = Texel::columns(pass.N), rows = Texel::WY * Texel::TM;
     auto& pl = pipeline(ctx, "conv_texel", name, kinds,
-                        {cols / Texel::TN, Texel::WY, 0, tb, Texel::TM, Texel::TN / 4, 0, grid_u, bias_u}, sizeof p);
+                        {cols / Texel::TN, Texel::WY, ta, tb, Texel::TM, Texel::TN / 4, 0, grid_u, bias_u}, sizeof p);
     rec.dispatch(pl, {ga.arg, gb.arg, gc.arg, gt.arg, gbias.arg}, p, uint32_t((pass.N + cols - 1) / cols),
                  uint32_t((pass.M + rows - 1) / rows), uint32_t(pass.split));
   } else {
     constexpr uint32_t WX = 16, WY = 16, BM = 64, BN = 64, BK = 16;
-    auto& pl = pipeline(ctx, "conv_tiled", name, kinds, {WX, WY, 0, tb, BM, BN, BK, grid_u, bias_u}, sizeof p);
+    auto& pl = pipeline(ctx, "conv_tiled", name, kinds, {WX, WY, ta, tb, BM, BN, BK, grid_u, bias_u}, sizeof p);
     rec.dispatch(pl, {ga.arg, gb.arg, gc.arg, gt.arg, gbias.arg}, p, uint32_t((pass.N + BN - 1) / BN),
                  uint32_t((pass.M + BM - 1) / BM), uint32_t(pass.split));
   }
