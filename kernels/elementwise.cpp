@@ -78,17 +78,20 @@ int64_t sum_scratch_size(int64_t n) {
   return total;
 }
 
-void sum(Recorder& rec, const Tensor& x, const Tensor& result, const Tensor& scratch) {
-  if (!x.defined() || !result.defined()) fail("sum", "undefined tensor");
-  if (result.numel() != 1) fail("sum", "result must hold one element, not " + shape_string(result.shape()));
+namespace {
+
+// Levels of reduce_sum until one value is left; the first squares when `squares`.
+void reduce(Recorder& rec, const char* op, bool squares, const Tensor& x, const Tensor& result, const Tensor& scratch) {
+  if (!x.defined() || !result.defined()) fail(op, "undefined tensor");
+  if (result.numel() != 1) fail(op, "result must hold one element, not " + shape_string(result.shape()));
   const int64_t need = sum_scratch_size(x.numel());
   if (need > 0 && (!scratch.defined() || scratch.numel() < need))
-    fail("sum", "scratch of " + std::to_string(need) + " elements needed for " + shape_string(x.shape()));
+    fail(op, "scratch of " + std::to_string(need) + " elements needed for " + shape_string(x.shape()));
   Context& ctx = rec.context();
-  auto& p = pipeline(ctx, "reduce_sum", "sum", {BindingKind::Storage, BindingKind::Storage}, {kLocal}, 16);
   Tensor level = x;
   uint64_t n = uint64_t(x.numel());
   int64_t used = 0;
+  bool first = true;
   do {
     uint64_t parts = (n + kSumChunk - 1) / kSumChunk;
     Tensor next = parts == 1 ? result : scratch.reshape({-1}).slice(used, used + int64_t(parts));
@@ -98,10 +101,24 @@ void sum(Recorder& rec, const Tensor& x, const Tensor& result, const Tensor& scr
       uint32_t n, chunk, src_off, dst_off;
     } push{uint32_t(n), uint32_t(kSumChunk), src.offset, dst.offset};
     auto g = grid_1d(ctx, parts, kLocal);
-    rec.dispatch(p, {src.arg, dst.arg}, push, g.x, g.y);
+    const bool sq = squares && first;
+    rec.dispatch(pipeline(ctx, "reduce_sum", sq ? "sum_of_squares" : "sum", {BindingKind::Storage, BindingKind::Storage},
+                          {kLocal, sq ? 1u : 0u}, 16),
+                 {src.arg, dst.arg}, push, g.x, g.y);
     level = next;
     n = parts;
+    first = false;
   } while (n > 1);
+}
+
+}  // namespace
+
+void sum(Recorder& rec, const Tensor& x, const Tensor& result, const Tensor& scratch) {
+  reduce(rec, "sum", false, x, result, scratch);
+}
+
+void sum_of_squares(Recorder& rec, const Tensor& x, const Tensor& result, const Tensor& scratch) {
+  reduce(rec, "sum_of_squares", true, x, result, scratch);
 }
 
 void sum(Recorder& rec, const Tensor& x, const Tensor& result) {

@@ -24,5 +24,7 @@ void axpy(Recorder& rec, float a, const Tensor& x, const Tensor& y);         // 
 void sum(Recorder& rec, const Tensor& x, const Tensor& out);
 int64_t sum_scratch_size(int64_t n);
 void sum(Recorder& rec, const Tensor& x, const Tensor& out, const Tensor& scratch);
+// out = sum of x * x, as sum() (same scratch).
+void sum_of_squares(Recorder& rec, const Tensor& x, const Tensor& out, const Tensor& scratch);
 
 }  // namespace nvs::kernels

@@ -28,7 +28,7 @@ Optimizer::Optimizer(Context& ctx, OptimizerConfig cfg, std::vector<std::pair<Te
     int64_t biggest = int64_t(slots_.size());
     for (auto& s : slots_) biggest = std::max(biggest, s.grad.numel());
     sumsq_parts_ = Tensor::empty(ctx, {int64_t(slots_.size())});
-    scratch_ = Tensor::empty(ctx, {std::max<int64_t>(1, sum_scratch_size(biggest)) + biggest});
+    scratch_ = Tensor::empty(ctx, {std::max<int64_t>(1, sum_scratch_size(biggest))});
   }
 }
 
@@ -36,14 +36,9 @@ void Optimizer::step(Recorder& rec, int64_t step) {
   if (step < 1) fail("optimizer", "steps count from 1");
   Context& ctx = rec.context();
   if (cfg_.max_grad_norm > 0) {
-    // sum of squares per buffer (g * g into scratch, then a fixed-order sum), then over buffers.
-    for (size_t i = 0; i < slots_.size(); ++i) {
-      const int64_t n = slots_[i].grad.numel();
-      Tensor sq = scratch_.slice(0, n), rest = scratch_.slice(n, scratch_.numel());
-      Tensor g = slots_[i].grad.reshape({-1});
-      mul(rec, g, g, sq);
-      sum(rec, sq, sumsq_parts_.slice(int64_t(i), int64_t(i) + 1), rest);
-    }
+    // Sum of squares per buffer (fixed order), then over buffers.
+    for (size_t i = 0; i < slots_.size(); ++i)
+      sum_of_squares(rec, slots_[i].grad.reshape({-1}), sumsq_parts_.slice(int64_t(i), int64_t(i) + 1), scratch_);
     sum(rec, sumsq_parts_, sumsq_, scratch_);
   }
   const bool adam = cfg_.kind == OptimizerConfig::Adam;
@@ -53,18 +48,20 @@ void Optimizer::step(Recorder& rec, int64_t step) {
     AlignedArg w = aligned_arg(s.param, Access::ReadWrite), g = aligned_arg(s.grad, Access::Read);
     AlignedArg m = aligned_arg(s.m, Access::ReadWrite), v = aligned_arg(adam ? s.v : s.m, Access::ReadWrite);
     AlignedArg q = aligned_arg(sumsq_, Access::Read);
+    const bool v4 = s.param.numel() % 4 == 0 && w.offset % 4 == 0 && g.offset % 4 == 0 && m.offset % 4 == 0 && v.offset % 4 == 0;
+    const int32_t e = v4 ? 4 : 1;  // elements per invocation
     struct {
       int32_t n;
       float lr, b1, b2, eps, wd, bc1, bc2_sqrt, max_norm;
       int32_t first;
       int32_t w_off, g_off, m_off, v_off, sumsq_off;
-    } p{int32_t(s.param.numel()), cfg_.lr, cfg_.beta1, cfg_.beta2, cfg_.eps, cfg_.weight_decay, float(bc1), float(std::sqrt(bc2)),
-        cfg_.max_grad_norm, step == 1 ? 1 : 0, int32_t(w.offset), int32_t(g.offset), int32_t(m.offset), int32_t(v.offset),
-        int32_t(q.offset)};
+    } p{int32_t(s.param.numel()) / e, cfg_.lr, cfg_.beta1, cfg_.beta2, cfg_.eps, cfg_.weight_decay, float(bc1),
+        float(std::sqrt(bc2)), cfg_.max_grad_norm, step == 1 ? 1 : 0, int32_t(w.offset) / e, int32_t(g.offset) / e,
+        int32_t(m.offset) / e, int32_t(v.offset) / e, int32_t(q.offset)};
     constexpr uint32_t kLocal = 256;
-    auto grid = grid_1d(ctx, uint64_t(s.param.numel()), kLocal);
-    rec.dispatch(pipeline(ctx, "optimizer", adam ? "adam" : "sgd", std::vector<BindingKind>(5, BindingKind::Storage),
-                          {kLocal, adam ? 1u : 0u}, sizeof p),
+    auto grid = grid_1d(ctx, uint64_t(p.n), kLocal);
+    rec.dispatch(pipeline(ctx, "optimizer", std::string(adam ? "adam" : "sgd") + (v4 ? "_vec4" : ""),
+                          std::vector<BindingKind>(5, BindingKind::Storage), {kLocal, adam ? 1u : 0u, v4 ? 1u : 0u}, sizeof p),
                  {w.arg, g.arg, m.arg, v.arg, q.arg}, p, grid.x, grid.y);
   }
 }
