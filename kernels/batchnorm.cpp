@@ -52,12 +52,10 @@ void BatchNorm::forward(Recorder& rec, const Tensor& x, const Tensor& gamma, con
   check("forward", "bias", beta, c);
   check("forward", "running_mean", running_mean, c);
   check("forward", "running_var", running_var, c);
-  const int64_t n = shape_numel(shape_) / channels();
   Tensor xs = x.reshape({shape_[0], shape_[1], -1});
   if (training) {
     Tensor mean = stats_.slice(0, 1).reshape(c), var = stats_.slice(1, 2).reshape(c);
-    channel_sum(rec, xs, mean, 0.0f, 1.0f / float(n));
-    channel_sq_dev(rec, xs, mean, var, 1.0f / float(n));
+    channel_moments(rec, xs, mean, var);
   }
   stats(rec, training ? 0 : 1, gamma, beta, running_mean, running_var, Tensor(), Tensor(), 0.0f);
   trained_ = training;

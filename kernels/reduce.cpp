@@ -51,8 +51,9 @@ void channel_reduce(Recorder& rec, const char* op, int mode, const Tensor& x, co
 void channel_sum(Recorder& rec, const Tensor& x, const Tensor& out, float beta, float scale) {
   channel_reduce(rec, "channel_sum", 0, x, nullptr, nullptr, out, nullptr, scale, beta);
 }
-void channel_sq_dev(Recorder& rec, const Tensor& x, const Tensor& mean, const Tensor& out, float scale) {
-  channel_reduce(rec, "channel_sq_dev", 1, x, nullptr, &mean, out, nullptr, scale, 0.0f);
+void channel_moments(Recorder& rec, const Tensor& x, const Tensor& mean, const Tensor& var) {
+  const int64_t count = x.defined() && x.dims() >= 2 ? x.numel() / x.size(1) : 1;
+  channel_reduce(rec, "channel_moments", 1, x, nullptr, nullptr, mean, &var, 1.0f / float(count), 0.0f);
 }
 void channel_dot(Recorder& rec, const Tensor& x, const Tensor& dy, const Tensor& mean, const Tensor& s0, const Tensor& s1,
                  float scale) {

@@ -9,8 +9,8 @@ namespace nvs::kernels {
 
 // out[c] = scale * sum over n, s of x[n][c][s] + beta * out[c].
 void channel_sum(Recorder& rec, const Tensor& x, const Tensor& out, float beta = 0.0f, float scale = 1.0f);
-// out[c] = scale * sum (x - mean[c])^2.
-void channel_sq_dev(Recorder& rec, const Tensor& x, const Tensor& mean, const Tensor& out, float scale);
+// mean[c] and biased var[c] over n, s of x[n][c][s], in one pass over x.
+void channel_moments(Recorder& rec, const Tensor& x, const Tensor& mean, const Tensor& var);
 // s0[c] = scale * sum dy, s1[c] = scale * sum dy (x - mean[c]) (batch-norm backward).
 void channel_dot(Recorder& rec, const Tensor& x, const Tensor& dy, const Tensor& mean, const Tensor& s0, const Tensor& s1,
                  float scale);

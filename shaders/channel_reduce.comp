@@ -3,7 +3,9 @@
 // Per-channel sums over batch and space of NC(S) tensors, one workgroup per channel, in a fixed
 // order (the same result on every run):
 //   MODE 0: s0[c] = sum a                              (bias gradients, means)
-//   MODE 1: s0[c] = sum (a - mean[c])^2                (variances, two-pass: stable)
+//   MODE 1: s0[c] = mean, s1[c] = biased variance       (batch-norm statistics, one pass)
+//           from sums of a - a0 and (a - a0)^2, a0 the channel's first element: shifted sums
+//           stay accurate when the mean is large against the spread. `scale` is 1 / count.
 //   MODE 2: s0[c] = sum b, s1[c] = sum b (a - mean[c]) (batch-norm backward: a = x, b = dy)
 // Each result is scaled by `scale` and added to beta times what is there.
 #include "common.glsl"
@@ -29,7 +31,7 @@ shared vec2 partial[L];
 
 void main() {
   const int c = int(gl_WorkGroupID.x), lane = int(gl_LocalInvocationID.x);
-  const float m = MODE == 0 ? 0.0 : mean[p.mean_off + c];
+  const float m = MODE == 0 ? 0.0 : MODE == 1 ? a[p.a_off + c * p.spatial] : mean[p.mean_off + c];
   vec4 acc0 = vec4(0), acc1 = vec4(0);
   const int w = VEC4 ? 4 : 1, len = p.spatial / w;
   for (int n = 0; n < p.batch; ++n) {
@@ -37,7 +39,10 @@ void main() {
     for (int s = lane; s < len; s += L) {
       const vec4 av = VEC4 ? a4[(p.a_off >> 2) + base + s] : vec4(a[p.a_off + base + s], m, m, m);
       if (MODE == 0) acc0 += VEC4 ? av : vec4(av.x, 0, 0, 0);
-      else if (MODE == 1) acc0 += (av - m) * (av - m);
+      else if (MODE == 1) {
+        acc0 += av - m;
+        acc1 += (av - m) * (av - m);
+      }
       else {
         const vec4 bv = VEC4 ? b4[(p.b_off >> 2) + base + s] : vec4(b[p.b_off + base + s], 0, 0, 0);
         acc0 += bv;
@@ -54,6 +59,11 @@ void main() {
   }
   if (lane == 0) {
     const vec2 t = partial[0] * p.scale;
+    if (MODE == 1) {  // t = (E[a - a0], E[(a - a0)^2])
+      s0[p.s0_off + c] = m + t.x;
+      s1[p.s1_off + c] = max(t.y - t.x * t.x, 0.0);
+      return;
+    }
     s0[p.s0_off + c] = t.x + (p.beta == 0.0 ? 0.0 : p.beta * s0[p.s0_off + c]);
     if (MODE == 2) s1[p.s1_off + c] = t.y + (p.beta == 0.0 ? 0.0 : p.beta * s1[p.s1_off + c]);
   }

@@ -46,13 +46,14 @@ TEST_CASE("Batch norm in training and eval mode, with fused activations, matches
   struct Case {
     Shape shape;
     Act act;
+    float mean = 0;  // added to the inputs: the one-pass statistics must not lose the variance
   };
   for (const Case& c : {Case{{4, 3, 5, 5}, Act::Identity}, Case{{1, 5, 3, 4, 5}, Act::LeakyRelu}, Case{{9, 2, 7, 7}, Act::Elu},
-                        Case{{3, 16, 8, 8, 8}, Act::Relu}})
+                        Case{{3, 16, 8, 8, 8}, Act::Relu}, Case{{2, 3, 6, 6}, Act::Identity, 30.0f}})
     for (bool training : {true, false}) {
       const int64_t N = c.shape[0], C = c.shape[1], S = shape_numel(c.shape) / (N * C);
       const float param = act_default_param(c.act);
-      auto x = test::random_values(size_t(shape_numel(c.shape)), 1, -2, 3), gy = test::random_values(x.size(), 2);
+      auto x = test::random_values(size_t(shape_numel(c.shape)), 1, -2 + c.mean, 3 + c.mean), gy = test::random_values(x.size(), 2);
       auto gamma = test::random_values(size_t(C), 3, 0.5, 1.5), beta = test::random_values(size_t(C), 4);
       auto rm = test::random_values(size_t(C), 5), rv = test::random_values(size_t(C), 6, 0.5, 2);
       BatchNorm bn(ctx, c.shape, c.act, param);
