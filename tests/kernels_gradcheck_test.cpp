@@ -12,6 +12,7 @@
 #include "kernels/activation.hpp"
 #include "kernels/batchnorm.hpp"
 #include "kernels/conv.hpp"
+#include "kernels/elementwise.hpp"
 #include "kernels/linear.hpp"
 #include "kernels/loss.hpp"
 #include "kernels/pool.hpp"
@@ -176,7 +177,7 @@ TEST_CASE("Batch norm gradients (training and eval, fused activation) match fini
   }
 }
 
-TEST_CASE("Activation, clamp, scale, softmax and concat gradients match finite differences", "[kernels][gradcheck]") {
+TEST_CASE("Activation, clamp, scale, add, softmax and concat gradients match finite differences", "[kernels][gradcheck]") {
   Context& ctx = test::context();
   const float h = 1e-2f;
   for (Act a : {Act::Relu, Act::LeakyRelu, Act::Elu, Act::Sigmoid, Act::Clamp01}) {
@@ -210,6 +211,16 @@ TEST_CASE("Activation, clamp, scale, softmax and concat gradients match finite d
     softmax_backward(rec, Y, GY, x.grad, axis);
     rec.run();
     gradcheck("softmax axis " + std::to_string(axis), {&x}, [&](Recorder& r) { softmax_forward(r, x.device, Y, axis); }, Y, gy, h);
+  }
+  {
+    Input a = make_input("a", {3, 7}, test::random_values(21, 10)), b = make_input("b", {3, 7}, test::random_values(21, 11));
+    const std::vector<float> gy = test::random_values(21, 12);
+    Tensor Y = Tensor::empty(ctx, {3, 7}), GY = Tensor::from(ctx, {3, 7}, gy);
+    Recorder rec(ctx);
+    copy(rec, GY, a.grad);  // the backward of a sum (a skip connection) passes gy to both
+    copy(rec, GY, b.grad);
+    rec.run();
+    gradcheck("add", {&a, &b}, [&](Recorder& r) { add(r, a.device, b.device, Y); }, Y, gy, 0.05f);
   }
   {
     Input a = make_input("a", {2, 3, 4}, test::random_values(24, 7)), b = make_input("b", {2, 2, 4}, test::random_values(16, 8));
