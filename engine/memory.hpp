@@ -74,8 +74,9 @@ class Allocator {
   mutable std::mutex mutex_;
 };
 
-// Bytes every buffer has past its data's end (rounded to 16), for texel views to cover.
-inline constexpr uint64_t kBufferSpareBytes = 512;
+// Bytes every buffer has past its data's end (rounded to 16): a texel view may reach 256 bytes
+// past its tensor (kernels/dispatch.cpp).
+inline constexpr uint64_t kBufferSpareBytes = 256;
 
 // A VkBuffer bound to a suballocation. Usable as storage buffer, uniform texel buffer, vertex
 // and index buffer, and transfer source and destination. Views for texel access are made on

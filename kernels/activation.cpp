@@ -29,7 +29,7 @@ void pointwise(Recorder& rec, const char* op, Act a, bool backward, const Tensor
   Context& ctx = rec.context();
   AlignedArg ga = aligned_arg(in, Access::Read), go = aligned_arg(out, Access::Write);
   AlignedArg gg = g ? aligned_arg(*g, Access::Read) : ga;
-  const bool v4 = in.numel() % 4 == 0 && ga.offset % 4 == 0 && gg.offset % 4 == 0 && go.offset % 4 == 0;
+  const bool v4 = vec4_fits(in.numel(), {ga, gg, go});
   const int32_t w = v4 ? 4 : 1;
   struct {
     int32_t n;

@@ -84,7 +84,7 @@ void BatchNorm::apply(Recorder& rec, bool backward, const Tensor& x, const Tenso
   AlignedArg ax = aligned_arg(x, Access::Read), as = aligned_arg(stats_, Access::Read), ag = aligned_arg(g, Access::Read);
   AlignedArg ao = aligned_arg(out, Access::Write);
   const int64_t spatial = shape_numel(shape_) / (shape_[0] * channels());
-  const bool v4 = spatial % 4 == 0 && ax.offset % 4 == 0 && ag.offset % 4 == 0 && ao.offset % 4 == 0;
+  const bool v4 = vec4_fits(spatial, {ax, ag, ao});
   const int32_t w = v4 ? 4 : 1;
   struct {
     int32_t total, channels;

@@ -36,6 +36,13 @@ AlignedArg aligned_arg(const Tensor& t, Access access, BindingKind kind) {
   return {{{r.buffer, start, end - start}, access}, uint32_t((r.offset - start) / 4)};
 }
 
+bool vec4_fits(int64_t n, std::initializer_list<AlignedArg> args) {
+  if (n % 4 != 0) return false;
+  for (const AlignedArg& a : args)
+    if (a.offset % 4 != 0) return false;
+  return true;
+}
+
 FastDivisor fast_divisor(uint32_t d) {
   if (d == 0 || d > (1u << 31)) throw Error("fast_divisor: divisor " + std::to_string(d) + " out of range");
   if (d == 1) return {0, 0};

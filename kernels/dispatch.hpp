@@ -2,6 +2,7 @@
 // Small helpers every kernel's C++ face uses: the cached pipeline for an embedded shader, and
 // 1-D work split into a 2-D grid when it exceeds maxComputeWorkGroupCount.x.
 #include <cstdint>
+#include <initializer_list>
 #include <string>
 #include <vector>
 
@@ -29,6 +30,11 @@ struct AlignedArg {
   uint32_t offset;  // elements from the binding's start to the tensor's first element
 };
 AlignedArg aligned_arg(const Tensor& t, Access access, BindingKind kind = BindingKind::Storage);
+// Whether a kernel's VEC4 variant applies: `n` elements per row (or in all) and every binding's
+// element offset multiples of 4, so vec4 views of the same buffers cover them exactly.
+// (llvmpipe loads and stores storage buffers lane by lane: a vec4 per lane moves four times
+// the data per access.)
+bool vec4_fits(int64_t n, std::initializer_list<AlignedArg> args);
 // The constants of fast_div() in shaders/common.glsl for dividing numbers below 2^31 by d >= 1.
 struct FastDivisor {
   uint32_t m, l;

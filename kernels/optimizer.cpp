@@ -48,7 +48,7 @@ void Optimizer::step(Recorder& rec, int64_t step) {
     AlignedArg w = aligned_arg(s.param, Access::ReadWrite), g = aligned_arg(s.grad, Access::Read);
     AlignedArg m = aligned_arg(s.m, Access::ReadWrite), v = aligned_arg(adam ? s.v : s.m, Access::ReadWrite);
     AlignedArg q = aligned_arg(sumsq_, Access::Read);
-    const bool v4 = s.param.numel() % 4 == 0 && w.offset % 4 == 0 && g.offset % 4 == 0 && m.offset % 4 == 0 && v.offset % 4 == 0;
+    const bool v4 = vec4_fits(s.param.numel(), {w, g, m, v});
     const int32_t e = v4 ? 4 : 1;  // elements per invocation
     struct {
       int32_t n;

@@ -36,7 +36,7 @@ void channel_reduce(Recorder& rec, const char* op, int mode, const Tensor& x, co
   ChannelPush p{int32_t(n), int32_t(c), int32_t(s), scale, beta, int32_t(ga.offset), int32_t(gb.offset), int32_t(gm.offset),
                 int32_t(g0.offset), int32_t(g1.offset)};
   constexpr uint32_t kLocal = 64;
-  const bool v4 = s % 4 == 0 && ga.offset % 4 == 0 && gb.offset % 4 == 0;
+  const bool v4 = vec4_fits(s, {ga, gb});
   auto& pl = pipeline(ctx, "channel_reduce", std::string("channel_reduce") + char('0' + mode) + (v4 ? "_vec4" : ""),
                       {BindingKind::Storage, BindingKind::Storage, BindingKind::Storage, BindingKind::Storage, BindingKind::Storage},
                       {kLocal, uint32_t(mode), v4 ? 1u : 0u}, sizeof p);

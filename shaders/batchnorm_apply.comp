@@ -11,8 +11,8 @@ layout(local_size_x_id = 0) in;
 layout(constant_id = 1) const int ACT = 0;
 layout(constant_id = 2) const bool BACKWARD = false;
 layout(constant_id = 3) const bool TRAIN = true;
-// VEC4: four elements per invocation (spatial size and offsets multiples of 4) through vec4
-// views: llvmpipe moves storage buffers lane by lane, so wider lanes move more per access.
+// VEC4: four elements per invocation through vec4 views (when kernels::vec4_fits() for the
+// spatial size).
 layout(constant_id = 4) const bool VEC4 = false;
 layout(binding = 0) readonly buffer X { float x[]; };
 layout(binding = 1) readonly buffer Stats { float st[]; };

@@ -11,8 +11,7 @@
 #include "common.glsl"
 layout(local_size_x_id = 0) in;
 layout(constant_id = 1) const int MODE = 0;
-// VEC4: spatial size and the a / b offsets are multiples of 4, read as vec4 (llvmpipe loads
-// storage buffers lane by lane: a vec4 per lane is four times the data per load).
+// VEC4: a and b read through vec4 views (when kernels::vec4_fits() for the spatial size).
 layout(constant_id = 2) const bool VEC4 = false;
 layout(binding = 0) readonly buffer A { float a[]; };
 layout(binding = 1) readonly buffer B { float b[]; };
@@ -38,7 +37,7 @@ void main() {
     const int base = (n * p.channels + c) * len;
     for (int s = lane; s < len; s += L) {
       const vec4 av = VEC4 ? a4[(p.a_off >> 2) + base + s] : vec4(a[p.a_off + base + s], m, m, m);
-      if (MODE == 0) acc0 += VEC4 ? av : vec4(av.x, 0, 0, 0);
+      if (MODE == 0) acc0 += av;  // m = 0: the scalar path's padding lanes add nothing
       else if (MODE == 1) {
         acc0 += av - m;
         acc1 += (av - m) * (av - m);

@@ -9,8 +9,7 @@
 #include "common.glsl"
 layout(local_size_x_id = 0) in;
 layout(constant_id = 1) const bool ADAM = true;
-// VEC4: n and the offsets are in vec4s (all multiples of 4 elements): llvmpipe moves storage
-// buffers lane by lane, so a vec4 per lane moves four times as much per access.
+// VEC4: n and the offsets are in vec4s (when kernels::vec4_fits()).
 layout(constant_id = 2) const bool VEC4 = false;
 layout(binding = 0) buffer W { float w[]; };
 layout(binding = 1) readonly buffer G { float g[]; };

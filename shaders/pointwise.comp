@@ -7,9 +7,8 @@
 layout(local_size_x_id = 0) in;
 layout(constant_id = 1) const int ACT = 0;
 layout(constant_id = 2) const bool BACKWARD = false;
-// VEC4: four elements per invocation through vec4 views of the same buffers, for sizes and
-// offsets that are multiples of 4. llvmpipe loads and stores storage buffers lane by lane,
-// so a vec4 per lane moves four times the data per access.
+// VEC4: four elements per invocation through vec4 views of the same buffers (when
+// kernels::vec4_fits(), which says why).
 layout(constant_id = 3) const bool VEC4 = false;
 layout(binding = 0) readonly buffer A { float a[]; };
 layout(binding = 1) readonly buffer G { float g[]; };

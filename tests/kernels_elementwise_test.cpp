@@ -60,16 +60,21 @@ TEST_CASE("add, mul and axpy against the CPU", "[kernels][elementwise]") {
   }
 }
 
-TEST_CASE("sum against a double-precision CPU sum", "[kernels][elementwise]") {
+TEST_CASE("sum and sum of squares against double-precision CPU sums", "[kernels][elementwise]") {
   Context& ctx = test::context();
   for (int64_t n : {int64_t(1), int64_t(63), int64_t(64), int64_t(65), int64_t(4096), int64_t(1000003)}) {
     auto x = test::random_values(size_t(n), uint32_t(n), 0, 1);
-    Tensor X = Tensor::from(ctx, {n}, x), S = Tensor::empty(ctx, {1});
+    std::vector<float> sq(x.size());
+    for (size_t i = 0; i < x.size(); ++i) sq[i] = x[i] * x[i];
+    Tensor X = Tensor::from(ctx, {n}, x), S = Tensor::empty(ctx, {1}), Q = Tensor::empty(ctx, {1});
+    Tensor scratch = Tensor::empty(ctx, {std::max<int64_t>(1, kernels::sum_scratch_size(n))});
     Recorder rec(ctx);
     kernels::sum(rec, X, S);
+    kernels::sum_of_squares(rec, X, Q, scratch);
     rec.run();
     INFO("n = " << n);
     CHECK(S.download()[0] == Approx(ref::sum(x)).epsilon(1e-6));
+    CHECK(Q.download()[0] == Approx(ref::sum(sq)).epsilon(1e-6));
   }
 }
 

@@ -4,7 +4,9 @@
 // (8 (L(h) - L(-h)) - (L(2h) - L(-2h))) / 12h, so truncation error stays far below float32
 // rounding noise. A sample of elements of each input (and parameter) is checked, with
 // relative error |fd - analytic| / max(|fd|, |analytic|, 0.1 rms(analytic)) below 1e-3.
-// Inputs are kept away from kinks (ReLU's 0, ties in a max-pool window, the clamps).
+// Inputs are kept away from kinks (ReLU's 0, ties in a max-pool window, the clamps). For the
+// linear copies (scale, add, concat) the analytic gradient is written on the host, so the check
+// does not rest on a second kernel.
 #include <algorithm>
 #include <functional>
 #include <numeric>
@@ -195,10 +197,10 @@ TEST_CASE("Activation, clamp, scale, add, softmax and concat gradients match fin
   {
     Input x = make_input("x", {40}, test::random_values(40, 3));
     const std::vector<float> gy = test::random_values(40, 4);
-    Tensor Y = Tensor::empty(ctx, {40}), GY = Tensor::from(ctx, {40}, gy);
-    Recorder rec(ctx);
-    scale(rec, -0.7f, GY, x.grad);  // the backward of a scale is the same scale
-    rec.run();
+    Tensor Y = Tensor::empty(ctx, {40});
+    std::vector<float> g(gy.size());
+    for (size_t i = 0; i < g.size(); ++i) g[i] = -0.7f * gy[i];  // the backward of a scale, on the host
+    x.grad.upload(g);
     gradcheck("scale", {&x}, [&](Recorder& r) { scale(r, -0.7f, x.device, Y); }, Y, gy, 0.05f);
   }
   for (int axis : {0, 1, 2}) {
@@ -215,21 +217,22 @@ TEST_CASE("Activation, clamp, scale, add, softmax and concat gradients match fin
   {
     Input a = make_input("a", {3, 7}, test::random_values(21, 10)), b = make_input("b", {3, 7}, test::random_values(21, 11));
     const std::vector<float> gy = test::random_values(21, 12);
-    Tensor Y = Tensor::empty(ctx, {3, 7}), GY = Tensor::from(ctx, {3, 7}, gy);
-    Recorder rec(ctx);
-    copy(rec, GY, a.grad);  // the backward of a sum (a skip connection) passes gy to both
-    copy(rec, GY, b.grad);
-    rec.run();
+    Tensor Y = Tensor::empty(ctx, {3, 7});
+    a.grad.upload(gy);  // the backward of a sum (a skip connection) passes gy to both
+    b.grad.upload(gy);
     gradcheck("add", {&a, &b}, [&](Recorder& r) { add(r, a.device, b.device, Y); }, Y, gy, 0.05f);
   }
   {
     Input a = make_input("a", {2, 3, 4}, test::random_values(24, 7)), b = make_input("b", {2, 2, 4}, test::random_values(16, 8));
     const std::vector<float> gy = test::random_values(40, 9);
-    Tensor Y = Tensor::empty(ctx, {2, 5, 4}), GY = Tensor::from(ctx, {2, 5, 4}, gy);
-    Recorder rec(ctx);
-    slice_channels(rec, GY, 0, a.grad);  // the backward of a concatenation is its slices
-    slice_channels(rec, GY, 3, b.grad);
-    rec.run();
+    Tensor Y = Tensor::empty(ctx, {2, 5, 4});
+    std::vector<float> ga, gb;  // the backward of a concatenation is its slices, on the host
+    for (int n = 0; n < 2; ++n) {
+      ga.insert(ga.end(), gy.begin() + n * 20, gy.begin() + n * 20 + 12);
+      gb.insert(gb.end(), gy.begin() + n * 20 + 12, gy.begin() + n * 20 + 20);
+    }
+    a.grad.upload(ga);
+    b.grad.upload(gb);
     gradcheck("concat", {&a, &b}, [&](Recorder& r) { concat_channels(r, {a.device, b.device}, Y); }, Y, gy, 0.05f);
   }
 }

@@ -19,6 +19,20 @@
 using namespace nvs;
 using namespace nvs::kernels;
 
+namespace {
+
+// y = act(x) and gx = gy act'(.) on the CPU, from y (from x for Clamp01) as the kernels do.
+void reference_activation(Act a, float param, const std::vector<float>& x, const std::vector<float>& gy, std::vector<float>& y,
+                          std::vector<float>& gx) {
+  y.resize(x.size()), gx.resize(x.size());
+  for (size_t i = 0; i < x.size(); ++i) {
+    y[i] = ref::act(int(a), x[i], param);
+    gx[i] = gy[i] * ref::act_grad(int(a), a == Act::Clamp01 ? x[i] : y[i], param);
+  }
+}
+
+}  // namespace
+
 TEST_CASE("Activations forward and backward match the reference", "[kernels][ops]") {
   Context& ctx = test::context();
   for (Act a : {Act::Relu, Act::LeakyRelu, Act::Elu, Act::Sigmoid, Act::Clamp01, Act::Identity})
@@ -30,11 +44,8 @@ TEST_CASE("Activations forward and backward match the reference", "[kernels][ops
       activation_forward(rec, a, X, Y, param);
       activation_backward(rec, a, a == Act::Clamp01 ? X : Y, GY, GX, param);
       rec.run();
-      std::vector<float> y(x.size()), gx(x.size());
-      for (size_t i = 0; i < x.size(); ++i) {
-        y[i] = ref::act(int(a), x[i], param);
-        gx[i] = gy[i] * ref::act_grad(int(a), a == Act::Clamp01 ? x[i] : y[i], param);
-      }
+      std::vector<float> y, gx;
+      reference_activation(a, param, x, gy, y, gx);
       INFO(act_name(a) << " n=" << n);
       CHECK(test::max_scaled_error(Y.download(), y) < 1e-6);
       CHECK(test::max_scaled_error(GX.download(), gx) < 1e-6);
@@ -65,11 +76,8 @@ TEST_CASE("Batch norm in training and eval mode, with fused activations, matches
       bn.backward(rec, X, Y, GY, GX, DG, DB);
       rec.run();
       ref::BnResult f = ref::batchnorm_forward(x, N, C, S, gamma, beta, rm, rv, training);
-      std::vector<float> y = f.y, g(gy.size()), gx(x.size()), dg(static_cast<size_t>(C)), db(static_cast<size_t>(C));
-      for (size_t i = 0; i < y.size(); ++i) {
-        y[i] = ref::act(int(c.act), f.y[i], param);
-        g[i] = gy[i] * ref::act_grad(int(c.act), y[i], param);
-      }
+      std::vector<float> y, g, gx(x.size()), dg(static_cast<size_t>(C)), db(static_cast<size_t>(C));
+      reference_activation(c.act, param, f.y, gy, y, g);
       ref::batchnorm_backward(x, g, N, C, S, gamma, f, training, gx, dg, db);
       INFO(shape_string(c.shape) << " " << act_name(c.act) << (training ? " train" : " eval"));
       CHECK(test::max_scaled_error(Y.download(), y) < 1e-5);

@@ -234,21 +234,26 @@ TEST_CASE("The fused weighted BCE, plain BCE and IoU counts agree with PyTorch",
   }
 }
 
+// The case's "steps" optimizer steps, each on the recorded gradients: grads pairs a gradient
+// tensor with the prefix of its per-step tensors ("grad_" -> grad_0, grad_1, ...).
+void run_steps(const Case& c, Optimizer& opt, const std::vector<std::pair<Tensor, std::string>>& grads) {
+  for (int s = 0; s < c.meta_int("steps"); ++s) {
+    for (const auto& [g, prefix] : grads) g.upload(c.values(prefix + std::to_string(s)));
+    Recorder rec(test::context());
+    opt.step(rec, s + 1);
+    rec.run();
+  }
+}
+
 TEST_CASE("Adam (weight decay, global-norm clipping) and SGD with momentum agree with PyTorch", "[kernels][pytorch]") {
   Context& ctx = test::context();
-  const int steps = 3;
   {
     Case c("adam");
     OptimizerConfig cfg{OptimizerConfig::Adam, c.meta_float("lr"), c.meta_float("beta1"), c.meta_float("beta2"),
                         c.meta_float("eps"), c.meta_float("weight_decay"), 0.0f};
     Tensor P = c.device("param"), G = Tensor::empty(ctx, P.shape());
     Optimizer opt(ctx, cfg, {{P, G}});
-    for (int s = 0; s < steps; ++s) {
-      G.upload(c.values("grad_" + std::to_string(s)));
-      Recorder rec(ctx);
-      opt.step(rec, s + 1);
-      rec.run();
-    }
+    run_steps(c, opt, {{G, "grad_"}});
     check_close(c, "param_out", P, kPointwiseAtol, kPointwiseRtol);
     check_close(c, "exp_avg_out", opt.slots()[0].m, kPointwiseAtol, kPointwiseRtol);
     check_close(c, "exp_avg_sq_out", opt.slots()[0].v, kPointwiseAtol, kPointwiseRtol);
@@ -259,13 +264,7 @@ TEST_CASE("Adam (weight decay, global-norm clipping) and SGD with momentum agree
                         c.meta_float("eps"), c.meta_float("weight_decay"), c.meta_float("max_norm")};
     Tensor A = c.device("a"), B = c.device("b"), GA = Tensor::empty(ctx, A.shape()), GB = Tensor::empty(ctx, B.shape());
     Optimizer opt(ctx, cfg, {{A, GA}, {B, GB}});
-    for (int s = 0; s < steps; ++s) {
-      GA.upload(c.values("grad_a_" + std::to_string(s)));
-      GB.upload(c.values("grad_b_" + std::to_string(s)));
-      Recorder rec(ctx);
-      opt.step(rec, s + 1);
-      rec.run();
-    }
+    run_steps(c, opt, {{GA, "grad_a_"}, {GB, "grad_b_"}});
     check_close(c, "a_out", A, kPointwiseAtol, kPointwiseRtol);
     check_close(c, "b_out", B, kPointwiseAtol, kPointwiseRtol);
   }
@@ -275,12 +274,7 @@ TEST_CASE("Adam (weight decay, global-norm clipping) and SGD with momentum agree
                         c.meta_float("weight_decay"), 0.0f};
     Tensor P = c.device("param"), G = Tensor::empty(ctx, P.shape());
     Optimizer opt(ctx, cfg, {{P, G}});
-    for (int s = 0; s < steps; ++s) {
-      G.upload(c.values("grad_" + std::to_string(s)));
-      Recorder rec(ctx);
-      opt.step(rec, s + 1);
-      rec.run();
-    }
+    run_steps(c, opt, {{G, "grad_"}});
     check_close(c, "param_out", P, kPointwiseAtol, kPointwiseRtol);
     check_close(c, "momentum_out", opt.slots()[0].m, kPointwiseAtol, kPointwiseRtol);
   }
