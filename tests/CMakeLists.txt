@@ -6,8 +6,14 @@ add_executable(nvs-tests
   engine_device_test.cpp engine_memory_test.cpp engine_tensor_test.cpp engine_recorder_test.cpp
   engine_pipeline_cache_test.cpp engine_safetensors_test.cpp
   kernels_elementwise_test.cpp kernels_gemm_test.cpp kernels_conv_test.cpp kernels_ops_test.cpp
-  kernels_pytorch_test.cpp kernels_gradcheck_test.cpp)
-target_link_libraries(nvs-tests PRIVATE nvs_kernels Catch2::Catch2 nvs_warnings)
+  kernels_pytorch_test.cpp kernels_gradcheck_test.cpp
+  # data: shapes
+  # data: mesh files and voxels
+  # data: datasets
+  # data: batches
+  # data: views and renderer
+)
+target_link_libraries(nvs-tests PRIVATE nvs_data nvs_kernels Catch2::Catch2 nvs_warnings)
 target_compile_definitions(nvs-tests PRIVATE NVS_REFERENCE_DIR="${CMAKE_SOURCE_DIR}/tests/reference")
 
 # Every test runs on the chosen device (lavapipe here and in CI) with the Khronos validation

@@ -1,0 +1,74 @@
+#include "image.hpp"
+
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+#include <cerrno>
+#include <cstdio>
+#include <cstring>
+#include <system_error>
+
+#include "engine/error.hpp"
+
+namespace nvs::data {
+
+namespace fs = std::filesystem;
+
+Image make_image(int width, int height) {
+  Image im;
+  im.width = width;
+  im.height = height;
+  im.rgba.assign(size_t(width) * height * 4, 0);
+  return im;
+}
+
+Image read_image(const fs::path& path) {
+  std::error_code ec;
+  if (!fs::is_regular_file(path, ec)) throw Error(path.string() + ": no such image file");
+  cv::Mat m;
+  try {
+    m = cv::imread(path.string(), cv::IMREAD_UNCHANGED);
+  } catch (const cv::Exception&) {
+    m.release();
+  }
+  if (m.empty()) throw Error(path.string() + ": not a readable image (corrupt, truncated or an unknown format)");
+  if (m.depth() == CV_16U) m.convertTo(m, CV_8U, 1.0 / 257.0);
+  if (m.depth() != CV_8U) throw Error(path.string() + ": unsupported pixel depth (8 or 16 bits per channel expected)");
+  cv::Mat rgba;
+  switch (m.channels()) {
+    case 1: cv::cvtColor(m, rgba, cv::COLOR_GRAY2RGBA); break;
+    case 3: cv::cvtColor(m, rgba, cv::COLOR_BGR2RGBA); break;
+    case 4: cv::cvtColor(m, rgba, cv::COLOR_BGRA2RGBA); break;
+    default: throw Error(path.string() + ": unsupported channel count " + std::to_string(m.channels()));
+  }
+  Image im = make_image(rgba.cols, rgba.rows);
+  for (int y = 0; y < rgba.rows; ++y) std::memcpy(im.pixel(0, y), rgba.ptr(y), size_t(rgba.cols) * 4);
+  return im;
+}
+
+void write_png(const Image& image, const fs::path& path) {
+  if (image.width <= 0 || image.height <= 0 || image.rgba.size() != size_t(image.width) * image.height * 4)
+    throw Error(path.string() + ": cannot write an image of " + std::to_string(image.width) + "x" + std::to_string(image.height) + " with " +
+                std::to_string(image.rgba.size()) + " bytes");
+  cv::Mat rgba(image.height, image.width, CV_8UC4, const_cast<uint8_t*>(image.rgba.data()));
+  cv::Mat bgra;
+  cv::cvtColor(rgba, bgra, cv::COLOR_RGBA2BGRA);
+  std::vector<uint8_t> bytes;
+  if (!cv::imencode(".png", bgra, bytes)) throw Error(path.string() + ": PNG encoding failed");
+  fs::path tmp = path;
+  tmp += ".tmp";
+  {
+    FILE* f = std::fopen(tmp.c_str(), "wb");
+    if (!f) throw Error(path.string() + ": cannot write (" + std::strerror(errno) + ")");
+    bool ok = std::fwrite(bytes.data(), 1, bytes.size(), f) == bytes.size();
+    ok = (std::fclose(f) == 0) && ok;
+    if (!ok) {
+      std::remove(tmp.c_str());
+      throw Error(path.string() + ": write failed (disk full?)");
+    }
+  }
+  std::error_code ec;
+  fs::rename(tmp, path, ec);
+  if (ec) throw Error(path.string() + ": cannot rename the written file into place (" + ec.message() + ")");
+}
+
+}  // namespace nvs::data

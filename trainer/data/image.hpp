@@ -1,0 +1,24 @@
+#pragma once
+// 8-bit RGBA images in host memory (top row first), and PNG files through OpenCV. Every
+// failure is an nvs::Error naming the file and what is wrong with it.
+#include <cstdint>
+#include <filesystem>
+#include <vector>
+
+namespace nvs::data {
+
+struct Image {
+  int width = 0, height = 0;
+  std::vector<uint8_t> rgba;  // width * height * 4, row-major, top row first
+
+  uint8_t* pixel(int x, int y) { return rgba.data() + (size_t(y) * width + x) * 4; }
+  const uint8_t* pixel(int x, int y) const { return rgba.data() + (size_t(y) * width + x) * 4; }
+};
+
+Image make_image(int width, int height);  // transparent black
+// Any image OpenCV reads (PNG, JPEG); grey and RGB become RGBA with alpha 255.
+Image read_image(const std::filesystem::path& path);
+// PNG with alpha; written to a temporary name and renamed, so a reader never sees half a file.
+void write_png(const Image& image, const std::filesystem::path& path);
+
+}  // namespace nvs::data
