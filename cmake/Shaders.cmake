@@ -1,6 +1,6 @@
 # nvs_embed_shaders(TARGET name SOURCES a.comp b.comp ... INCLUDE_DIR dir)
 #
-# Compiles each GLSL file to SPIR-V (Vulkan 1.2) with glslangValidator at build time into a
+# Compiles each GLSL file (compute, vertex or fragment) to SPIR-V (Vulkan 1.2) with glslangValidator at build time into a
 # C header holding a uint32_t array, and builds a static library whose registry
 # (nvs::shaders::spirv(name)) returns each array by the file's stem. glslangValidator writes a
 # depfile, so a change to an included .glsl file rebuilds exactly the shaders that include it.
@@ -12,7 +12,14 @@ function(nvs_embed_shaders)
   set(includes "")
   set(entries "")
   foreach(src ${ARG_SOURCES})
+    # A compute shader is named by its stem (fill.comp -> "fill"); other stages keep their
+    # stage in the name (render_mesh.vert -> "render_mesh_vert") so a stage pair can share a stem.
     get_filename_component(stem ${src} NAME_WE)
+    get_filename_component(ext ${src} LAST_EXT)
+    if(NOT ext STREQUAL ".comp")
+      string(SUBSTRING ${ext} 1 -1 stage)
+      set(stem ${stem}_${stage})
+    endif()
     get_filename_component(abs ${src} ABSOLUTE)
     set(header ${out_dir}/${stem}.spv.h)
     add_custom_command(

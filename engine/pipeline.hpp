@@ -58,6 +58,7 @@ class PipelineCache {
     uint64_t driver_hits = 0;  // creations the driver itself reported as cache hits
   };
   Stats stats() const;
+  VkPipelineCache vk_cache() const { return cache_; }  // for pipelines made elsewhere (raster.cpp)
   const std::optional<std::filesystem::path>& file() const { return file_; }
 
  private:

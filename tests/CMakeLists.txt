@@ -11,7 +11,7 @@ add_executable(nvs-tests
   # data: mesh files and voxels
   # data: datasets
   # data: batches
-  # data: views and renderer
+  data_render_test.cpp  # data: views and renderer
 )
 target_link_libraries(nvs-tests PRIVATE nvs_data nvs_kernels Catch2::Catch2 nvs_warnings)
 target_compile_definitions(nvs-tests PRIVATE NVS_REFERENCE_DIR="${CMAKE_SOURCE_DIR}/tests/reference")

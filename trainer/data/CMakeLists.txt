@@ -6,7 +6,7 @@ add_library(nvs_data STATIC
   # mesh files and voxels
   # datasets
   # batches
-  # renderer
+  renderer.cpp render_reference.cpp  # renderer
 )
 target_include_directories(nvs_data PUBLIC ${CMAKE_SOURCE_DIR})
 target_link_libraries(nvs_data PUBLIC nvs_engine glm::glm PRIVATE nvs_shaders ${OpenCV_LIBS} nlohmann_json::nlohmann_json tinyobjloader::tinyobjloader Threads::Threads nvs_warnings)
