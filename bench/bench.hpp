@@ -59,5 +59,6 @@ class Suite {
 // Each file of benchmarks registers one function.
 void engine_benchmarks(Suite& s);
 void kernel_benchmarks(Suite& s);
+void data_benchmarks(Suite& s);
 
 }  // namespace nvs::bench

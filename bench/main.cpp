@@ -1,4 +1,4 @@
-// nvs-bench: kernel and training-step benchmarks, medians with a same-run CPU reference.
+// nvs-bench: kernel, data and training-step benchmarks, medians with a same-run CPU reference.
 #include <CLI/CLI.hpp>
 
 #include <cstdio>
@@ -28,6 +28,7 @@ int main(int argc, char** argv) {
     nvs::bench::Suite suite(ctx, opts);
     nvs::bench::engine_benchmarks(suite);
     nvs::bench::kernel_benchmarks(suite);
+    nvs::bench::data_benchmarks(suite);
     if (!json_path.empty()) {
       std::ofstream out(json_path);
       out << suite.json().dump(2) << "\n";

@@ -8,7 +8,7 @@ packages=(
   build-essential cmake python3
   libvulkan-dev mesa-vulkan-drivers vulkan-validationlayers glslang-tools
   libeigen3-dev libopencv-dev libglm-dev catch2
-  libcli11-dev nlohmann-json3-dev libtinyobjloader-dev
+  libcli11-dev nlohmann-json3-dev libtinyobjloader-dev zlib1g-dev
 )
 missing=()
 for p in "${packages[@]}"; do

@@ -7,11 +7,11 @@ add_executable(nvs-tests
   engine_pipeline_cache_test.cpp engine_safetensors_test.cpp
   kernels_elementwise_test.cpp kernels_gemm_test.cpp kernels_conv_test.cpp kernels_ops_test.cpp
   kernels_pytorch_test.cpp kernels_gradcheck_test.cpp
-  # data: shapes
-  # data: mesh files and voxels
-  # data: datasets
-  # data: batches
-  data_render_test.cpp  # data: views and renderer
+  data_shapes_test.cpp  # data: shapes
+  data_mesh_io_test.cpp data_voxels_test.cpp  # data: mesh files and voxels
+  data_dataset_test.cpp  # data: datasets
+  data_batches_test.cpp  # data: batches
+  data_render_test.cpp data_store_test.cpp data_silhouette_test.cpp  # data: views, renderer, store
 )
 target_link_libraries(nvs-tests PRIVATE nvs_data nvs_kernels Catch2::Catch2 nvs_warnings)
 target_compile_definitions(nvs-tests PRIVATE NVS_REFERENCE_DIR="${CMAKE_SOURCE_DIR}/tests/reference")
@@ -42,7 +42,8 @@ add_test(NAME cli.unknown_flag COMMAND ${CLI_CHECK} 109 "--no-such-flag" $<TARGE
 add_test(NAME cli.tensor_over_limit COMMAND ${CLI_CHECK} 1 "^nvs: error: kernel '[a-z_0-9]+': binding [0-9] is [0-9.]+ MiB, over this device's maxStorageBufferRange of 128.0 MiB" $<TARGET_FILE:nvs> selftest --size 6000)
 add_test(NAME cli.selftest_then_cache_hits COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli_cache_hits.sh $<TARGET_FILE:nvs>)
 add_test(NAME cli.unwritable_cache_dir COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli_unwritable_cache.sh $<TARGET_FILE:nvs>)
+add_test(NAME cli.data_make COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli_data_make.sh $<TARGET_FILE:nvs>)
 add_test(NAME bench.json COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/bench_json.sh $<TARGET_FILE:nvs-bench>)
 set_tests_properties(cli.devices_json cli.unknown_device cli.unknown_device_index cli.unknown_flag cli.tensor_over_limit
-  cli.selftest_then_cache_hits cli.unwritable_cache_dir bench.json
+  cli.selftest_then_cache_hits cli.unwritable_cache_dir cli.data_make bench.json
   PROPERTIES ENVIRONMENT "${NVS_TEST_ENV}" FIXTURES_REQUIRED shader_cache)

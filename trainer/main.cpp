@@ -13,6 +13,7 @@ int main(int argc, char** argv) {
   nvs::cli::Common common;
   nvs::cli::add_devices(app, common);
   nvs::cli::add_selftest(app, common);
+  nvs::cli::add_data(app, common);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -13,5 +13,6 @@ struct Common {
 
 void add_devices(CLI::App& app, Common& common);
 void add_selftest(CLI::App& app, Common& common);
+void add_data(CLI::App& app, Common& common);  // data make, render, voxelize
 
 }  // namespace nvs::cli

@@ -36,7 +36,7 @@ struct Batch {
   uint64_t epoch = 0, index = 0;  // which batch of which epoch
   int size = 0, views = 0, image_size = 0, voxel_dim = 0;
   std::vector<float> images;      // [size][views][3][image_size][image_size], normalised
-  std::vector<float> voxels;      // [size][voxel_dim^3], 0 or 1, x y z order
+  std::vector<float> voxels;      // [size][voxel_dim^3], 0 or 1, x y z order (binvox or Pix3D .mat)
   std::vector<const ObjectEntry*> objects;
 };
 

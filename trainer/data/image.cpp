@@ -2,12 +2,11 @@
 
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
-#include <cerrno>
-#include <cstdio>
 #include <cstring>
 #include <system_error>
 
 #include "engine/error.hpp"
+#include "file_io.hpp"
 
 namespace nvs::data {
 
@@ -54,21 +53,7 @@ void write_png(const Image& image, const fs::path& path) {
   cv::cvtColor(rgba, bgra, cv::COLOR_RGBA2BGRA);
   std::vector<uint8_t> bytes;
   if (!cv::imencode(".png", bgra, bytes)) throw Error(path.string() + ": PNG encoding failed");
-  fs::path tmp = path;
-  tmp += ".tmp";
-  {
-    FILE* f = std::fopen(tmp.c_str(), "wb");
-    if (!f) throw Error(path.string() + ": cannot write (" + std::strerror(errno) + ")");
-    bool ok = std::fwrite(bytes.data(), 1, bytes.size(), f) == bytes.size();
-    ok = (std::fclose(f) == 0) && ok;
-    if (!ok) {
-      std::remove(tmp.c_str());
-      throw Error(path.string() + ": write failed (disk full?)");
-    }
-  }
-  std::error_code ec;
-  fs::rename(tmp, path, ec);
-  if (ec) throw Error(path.string() + ": cannot rename the written file into place (" + ec.message() + ")");
+  write_file_atomically(path, std::string_view(reinterpret_cast<const char*>(bytes.data()), bytes.size()));
 }
 
 }  // namespace nvs::data

@@ -18,7 +18,7 @@ struct Image {
 Image make_image(int width, int height);  // transparent black
 // Any image OpenCV reads (PNG, JPEG); grey and RGB become RGBA with alpha 255.
 Image read_image(const std::filesystem::path& path);
-// PNG with alpha; written to a temporary name and renamed, so a reader never sees half a file.
+// PNG with alpha, written atomically (write_file_atomically).
 void write_png(const Image& image, const std::filesystem::path& path);
 
 }  // namespace nvs::data

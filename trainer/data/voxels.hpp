@@ -26,11 +26,17 @@ struct VoxelGrid {
   size_t count() const;  // occupied cells
 };
 
-// Solid occupancy of a (normalised) mesh on the grid over [-0.5, 0.5]^3: a cell is occupied
-// when its centre is inside. Inside is decided by signed ray crossings (the winding number
-// along a ray) voted over several directions, so overlapping closed parts, small holes and
-// non-manifold edges do not flip whole rows.
-VoxelGrid voxelize(const Mesh& mesh, int dim = 32);
+// What voxelize marks occupied.
+enum class Fill {
+  Interior,            // cells whose centre is inside the mesh
+  InteriorAndSurface,  // and cells the surface passes through, as binvox (and so ShapeNetVox32)
+                       // marks them: a part thinner than a cell (a wing, a lamp's arm) stays
+};
+
+// Solid occupancy of a (normalised) mesh on the grid over [-0.5, 0.5]^3. Inside is decided by
+// signed ray crossings (the winding number along a ray) voted over several directions, so
+// overlapping closed parts, small holes and non-manifold edges do not flip whole rows.
+VoxelGrid voxelize(const Mesh& mesh, int dim = 32, Fill fill = Fill::Interior);
 
 VoxelGrid read_binvox(const std::filesystem::path& path);
 // Written to a temporary name and renamed.

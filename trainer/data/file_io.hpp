@@ -1,0 +1,42 @@
+#pragma once
+// What the mesh and voxel file readers and writers share: whole-file reads, writes that a
+// reader never sees half done, text split into numbered lines and words, and strict
+// locale-independent numbers (std::from_chars / std::to_chars), so "1.5x" or "abc" is an error
+// rather than the silent 0 of atof.
+#include <cstdint>
+#include <filesystem>
+#include <string>
+#include <string_view>
+#include <vector>
+
+namespace nvs::data {
+
+// The whole file; throws nvs::Error naming the file if it is missing, not a regular file or
+// unreadable.
+std::string read_file_bytes(const std::filesystem::path& path);
+// Writes to a temporary name in the same directory, fsyncs and renames it over `path`: readers
+// (and a run after a crash) see the old file or the new one, never a part.
+void write_file_atomically(const std::filesystem::path& path, std::string_view bytes);
+
+// Lines of a text, numbered from 1, without their "\n" or "\r\n".
+class TextLines {
+ public:
+  explicit TextLines(std::string_view text) : text_(text) {}
+  bool next(std::string_view& line);  // false at the end of the text
+  size_t number() const { return number_; }  // of the line `next` returned last
+
+ private:
+  std::string_view text_;
+  size_t pos_ = 0, number_ = 0;
+};
+
+std::vector<std::string_view> split_words(std::string_view line);  // at spaces and tabs
+std::string_view strip_comment(std::string_view line, char marker = '#');
+
+// The whole token as a number (a leading '+' allowed); false if any of it is not.
+bool parse_float(std::string_view token, float& value);
+bool parse_int(std::string_view token, int64_t& value);
+// The shortest text that reads back as exactly `value`.
+void append_float(std::string& out, float value);
+
+}  // namespace nvs::data

@@ -1,0 +1,41 @@
+#pragma once
+// Writes objects into our dataset store (store_format.hpp): each object's directory is made
+// under a temporary name and renamed into place when complete, so a killed run never leaves
+// half an object, and a rerun skips the objects already there.
+#include <filesystem>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "dataset.hpp"
+#include "mesh.hpp"
+#include "renderer.hpp"
+#include "views.hpp"
+
+namespace nvs::data {
+
+struct StoreObject {
+  std::string category, id;
+  Split split = Split::Train;
+};
+
+class StoreWriter {
+ public:
+  // `views`: 11 or 24. Makes `dir` if needed; throws nvs::Error if it cannot be written.
+  StoreWriter(std::filesystem::path dir, int views, const RenderOptions& render, int voxel_dim);
+
+  std::filesystem::path object_dir(const StoreObject& o) const;
+  bool complete(const StoreObject& o) const;  // its directory is in place
+  // Voxelizes, renders and writes one object (the mesh normalised to the unit cube); returns
+  // the seconds spent rendering. On failure nothing of the object is left behind.
+  double write(const StoreObject& o, const Mesh& mesh, Renderer& renderer) const;
+  // index.json listing `objects` (each must be complete), written atomically.
+  void write_index(const std::vector<StoreObject>& objects, uint64_t seed) const;
+
+ private:
+  std::filesystem::path dir_;
+  int views_, voxel_dim_;
+  RenderOptions render_;
+};
+
+}  // namespace nvs::data
