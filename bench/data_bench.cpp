@@ -28,13 +28,15 @@ void data_benchmarks(Suite& s) {
     const double ms = median_ms(s.options().runs, [&] {
       for (const Mesh& m : meshes) renderer.render(m, views);
     });
-    const double ref_ms = median_ms(1, [&] { render_reference(meshes[0], views, opt); }) * double(meshes.size());
+    const double ref_ms = median_ms(s.options().runs, [&] {
+      for (const Mesh& m : meshes) render_reference(m, views, opt);
+    });
     std::snprintf(shape, sizeof shape, "%zu meshes (%zu triangles) x 11 views, %d px, %d samples", meshes.size(), triangles, opt.size,
                   renderer.samples());
     Result r{"render", "forward", shape, ms, s.options().runs};
     const double views_done = double(meshes.size() * views.size());
     r.extra["views_per_s"] = views_done / ms * 1e3;
-    r.reference = Reference{"cpu reference rasteriser (1 mesh, scaled)", ref_ms};
+    r.reference = Reference{"cpu reference rasteriser (1 thread)", ref_ms};
     r.extra["reference_views_per_s"] = views_done / ref_ms * 1e3;
     s.add(std::move(r));
   }

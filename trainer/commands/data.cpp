@@ -16,6 +16,7 @@
 #include "trainer/data/file_io.hpp"
 #include "trainer/data/image_text.hpp"
 #include "trainer/data/mesh_io.hpp"
+#include "trainer/data/shape_random.hpp"
 #include "trainer/data/shapes.hpp"
 #include "trainer/data/store_format.hpp"
 #include "trainer/data/store_writer.hpp"
@@ -28,17 +29,11 @@ using namespace nvs::data;
 
 namespace {
 
-// A procedural object's id: 16 hex digits of a hash of (category, index, seed), like
-// ShapeNet's hashed ids; the same request names the same objects on every run.
+// A procedural object's id: 16 hex digits of its shape stream's seed, like ShapeNet's hashed
+// ids; the same request names the same objects on every run.
 std::string procedural_id(std::string_view category, uint64_t index, uint64_t seed) {
-  uint64_t h = 1469598103934665603ull;
-  for (char c : category) h = (h ^ uint8_t(c)) * 1099511628211ull;
-  h ^= index * 0x9E3779B97F4A7C15ull + seed * 0xBF58476D1CE4E5B9ull;
-  h = (h ^ (h >> 30)) * 0xBF58476D1CE4E5B9ull;
-  h = (h ^ (h >> 27)) * 0x94D049BB133111EBull;
-  h ^= h >> 31;
   char b[17];
-  std::snprintf(b, sizeof b, "%016llx", static_cast<unsigned long long>(h));
+  std::snprintf(b, sizeof b, "%016llx", static_cast<unsigned long long>(mix64(shape_stream(category, index, seed))));
   return b;
 }
 
