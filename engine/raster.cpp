@@ -291,10 +291,15 @@ VkCommandBuffer Raster::one_time_begin() {
 
 void Raster::one_time_submit(VkCommandBuffer cb) {
   VkResult r = vkEndCommandBuffer(cb);
-  if (r >= 0) {
-    ctx_.submit(cb, fence_);
-    r = vkWaitForFences(dev_, 1, &fence_, VK_TRUE, UINT64_MAX);
-    vkResetFences(dev_, 1, &fence_);
+  try {
+    if (r >= 0) {
+      ctx_.submit(cb, fence_);
+      r = vkWaitForFences(dev_, 1, &fence_, VK_TRUE, UINT64_MAX);
+      vkResetFences(dev_, 1, &fence_);
+    }
+  } catch (...) {
+    vkFreeCommandBuffers(dev_, pool_, 1, &cb);
+    throw;
   }
   vkFreeCommandBuffers(dev_, pool_, 1, &cb);
   NVS_VK(r);
@@ -321,6 +326,11 @@ RasterTexture::~RasterTexture() {
 
 std::shared_ptr<RasterTexture> Raster::texture(uint32_t w, uint32_t h, std::span<const uint8_t> rgba) {
   if (w == 0 || h == 0 || rgba.size() != size_t(w) * h * 4) throw Error(name_ + ": texture data does not match its size");
+  VkPhysicalDeviceProperties props;
+  vkGetPhysicalDeviceProperties(ctx_.physical_device(), &props);
+  if (w > props.limits.maxImageDimension2D || h > props.limits.maxImageDimension2D)
+    throw Error(name_ + ": a " + std::to_string(w) + "x" + std::to_string(h) + " texture is over this device's limit of " +
+                std::to_string(props.limits.maxImageDimension2D) + " px a side");
   std::shared_ptr<RasterTexture> t(new RasterTexture);
   t->dev_ = dev_;
   t->ctx_ = &ctx_;
@@ -379,7 +389,9 @@ std::shared_ptr<RasterTexture> Raster::texture(uint32_t w, uint32_t h, std::span
 }
 
 void Raster::begin() {
-  if (recording_) throw Error(name_ + ": begin() while a frame is being recorded");
+  // A frame left open by an exception between begin() and end() is dropped: the buffer is
+  // reset (it was never submitted).
+  recording_ = false;
   NVS_VK(vkResetCommandBuffer(cb_, 0));
   VkCommandBufferBeginInfo bi{VK_STRUCTURE_TYPE_COMMAND_BUFFER_BEGIN_INFO};
   bi.flags = VK_COMMAND_BUFFER_USAGE_ONE_TIME_SUBMIT_BIT;

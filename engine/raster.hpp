@@ -62,7 +62,8 @@ class Raster {
   // rgba: width * height * 4 bytes, top row first.
   std::shared_ptr<RasterTexture> texture(uint32_t width, uint32_t height, std::span<const uint8_t> rgba);
 
-  // One frame (the buffers and textures drawn must live until end() returns): begin() clears to transparent black; draws go to the viewport last set; end()
+  // One frame (the buffers and textures drawn must live until end() returns): begin() clears
+  // (dropping a frame an exception left unfinished) to transparent black; draws go to the viewport last set; end()
   // resolves, copies to the host, submits once and waits, and returns the RGBA bytes
   // (premultiplied by coverage, as a resolve averages), top row first.
   void begin();

@@ -31,6 +31,11 @@ grep -q "(1 made, 3 already complete, 0 failed)" "$d/log" || { cat "$d/log"; fai
 [ -z "$(find "$d/b" -name '.tmp-*')" ] || fail "a temporary object directory was left"
 diff -r "$d/a" "$d/b" || fail "resumed dataset differs"
 
+# Adding to a store made with other settings is refused before anything is written.
+if "$nvs" data make --out "$d/b" --categories chair --per-category 2 --size 48 >"$d/log" 2>&1; then fail "a store of 32 px accepted 48 px objects"; fi
+grep -q "^nvs: error: .*/b: holds objects made with 11 views of 32 px and 32^3 voxels, not 11 views of 48 px" "$d/log" || { cat "$d/log"; fail "settings message"; }
+diff -r "$d/a" "$d/b" || fail "a refused run changed the store"
+
 # Unknown category: one line, exit 1, nothing made.
 if "$nvs" data make --out "$d/c" --categories chair,spaceship >"$d/log" 2>&1; then fail "unknown category accepted"; fi
 grep -q "^nvs: error: --categories: unknown category 'spaceship' (known: airplane, bench" "$d/log" || { cat "$d/log"; fail "unknown category message"; }
@@ -57,6 +62,8 @@ novalidation "$d/log"
 [ -s "$d/cube/00.png" ] && [ -s "$d/cube/10.png" ] && [ -s "$d/cube/views.json" ] || fail "render outputs"
 "$nvs" voxelize "$d/cube.obj" --out "$d/cube.binvox" --res 16 >"$d/log" 2>&1 || { cat "$d/log"; fail "voxelize"; }
 grep -q "16^3, 4096 occupied (100.0%)" "$d/log" || { cat "$d/log"; fail "a unit cube fills its grid"; }
+head -c 60 "$d/cube.binvox" | grep -aq "^translate -1 -1 -1" || fail "binvox translate is not the mesh's own corner"
+head -c 60 "$d/cube.binvox" | grep -aq "^scale 2" || fail "binvox scale is not the mesh's own size"
 head -c 100 /dev/urandom >"$d/bad.stl"
 if "$nvs" voxelize "$d/bad.stl" --out "$d/bad.binvox" >"$d/log" 2>&1; then fail "corrupt STL accepted"; fi
 grep -q "^nvs: error: .*bad.stl: " "$d/log" || { cat "$d/log"; fail "corrupt STL message"; }

@@ -5,6 +5,8 @@
 
 #include <array>
 #include <catch2/catch.hpp>
+
+#include "support.hpp"
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -26,18 +28,8 @@ using Catch::Matchers::Contains;
 
 namespace {
 
-struct TempDir {
-  fs::path path;
-  TempDir() {
-    static int n = 0;
-    path = fs::temp_directory_path() / ("nvs-batches-test-" + std::to_string(::getpid()) + "-" + std::to_string(n++));
-    fs::remove_all(path);
-    fs::create_directories(path);
-  }
-  ~TempDir() {
-    std::error_code ec;
-    fs::remove_all(path, ec);
-  }
+struct TempDir : nvs::test::ScratchDir {
+  TempDir() : ScratchDir("batches-test") {}
 };
 
 AugmentOptions no_augment(float background = 1.0f) {

@@ -6,6 +6,8 @@
 
 #include <bit>
 #include <catch2/catch.hpp>
+
+#include "support.hpp"
 #include <cmath>
 #include <cstdio>
 #include <fstream>
@@ -30,18 +32,8 @@ using Catch::Matchers::Contains;
 
 namespace {
 
-struct TempDir {
-  fs::path path;
-  TempDir() {
-    static int n = 0;
-    path = fs::temp_directory_path() / ("nvs-dataset-test-" + std::to_string(::getpid()) + "-" + std::to_string(n++));
-    fs::remove_all(path);
-    fs::create_directories(path);
-  }
-  ~TempDir() {
-    std::error_code ec;
-    fs::remove_all(path, ec);
-  }
+struct TempDir : nvs::test::ScratchDir {
+  TempDir() : ScratchDir("dataset-test") {}
 };
 
 void write_text(const fs::path& p, const std::string& text) {

@@ -262,6 +262,9 @@ TEST_CASE("broken mesh files give one-line errors naming the file and the proble
     check_refused(dir / "range.obj", v3 + "f 1 2 9\n", "line 4: face refers to vertex 9 of 3");
     check_refused(dir / "range2.obj", v3 + "vn 0 0 1\nf 1//1 2//1 3//2\n", "line 5: face refers to normal 2 of 1");
     check_refused(dir / "zero.obj", v3 + "f 0 1 2\n", "face refers to vertex 0");
+    // A lone carriage return ends a line for tinyobjloader: the face after it is checked too.
+    check_refused(dir / "cr.obj", v3 + "g x\rf 1 2 99999999\n", "line 5: face refers to vertex 99999999 of 3");
+    check_refused(dir / "cr2.obj", v3 + "g x\rf 1 2 -500\n", "line 5: face refers to vertex -500");
     check_refused(dir / "number.obj", "v 0 0 x\n", "line 1: cannot read 'x' as a number");
     check_refused(dir / "short.obj", "v 0 0 0\nv 1 0", "line 2: vertex has 2 numbers, needs 3");
     check_refused(dir / "empty.obj", v3, "the mesh has no triangles");

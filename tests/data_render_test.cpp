@@ -1,5 +1,6 @@
 // The renderer on the device against the CPU reference rasteriser (same camera, same Phong
 // model, same multisampling), plus absolute checks of the lighting and of the view table.
+#include <algorithm>
 #include <cmath>
 #include <glm/geometric.hpp>
 
@@ -126,4 +127,39 @@ TEST_CASE("view table: 24 views, the first 11 without diametric opposites, neare
     glm::vec3 up = camera_up(v24[i]);
     CHECK(std::fabs(glm::dot(up, camera_position(v24[i], 1))) < 1e-5f);  // up is in the image plane, also at the poles
   }
+}
+
+TEST_CASE("camera: world +y is up in every image, +x on the right from azimuth 0, -z on the right from azimuth 90", "[render]") {
+  auto& ctx = nvs::test::context();
+  RenderOptions opt;
+  opt.size = 64;
+  Renderer gpu(ctx, opt);
+  Mesh scene = sphere({0.3f, 0.0f, 0.0f}, 0.12f, 8, 12, {1, 0, 0});   // red at +x
+  append(scene, sphere({0.0f, 0.3f, 0.0f}, 0.12f, 8, 12, {0, 1, 0}));  // green at +y
+  append(scene, sphere({0.0f, 0.0f, 0.3f}, 0.12f, 8, 12, {0, 0, 1}));  // blue at +z
+  // Centroid (x right, y down, in pixels from the centre) of the pixels where one channel leads.
+  auto centroid = [](const Image& im, int channel) {
+    double sx = 0, sy = 0, n = 0;
+    for (int y = 0; y < im.height; ++y)
+      for (int x = 0; x < im.width; ++x) {
+        const uint8_t* p = im.pixel(x, y);
+        if (p[3] < 128 || p[channel] < 60 || p[channel] < 2 * std::max(p[(channel + 1) % 3], p[(channel + 2) % 3])) continue;
+        sx += x + 0.5 - im.width / 2.0, sy += y + 0.5 - im.height / 2.0, ++n;
+      }
+    REQUIRE(n > 0);
+    return glm::vec2(float(sx / n), float(sy / n));
+  };
+  std::vector<View> views = {{0, 0}, {90, 0}};
+  auto im = gpu.render(scene, views);
+  // From azimuth 0 the camera is on +z looking at the origin.
+  CHECK(centroid(im[0], 0).x > 5);   // +x right
+  CHECK(centroid(im[0], 1).y < -5);  // +y up (rows run down)
+  // From azimuth 90 it is on +x: +z is on the left, world up still up.
+  CHECK(centroid(im[1], 2).x < -5);
+  CHECK(centroid(im[1], 1).y < -5);
+  // And the pole views look down (elevation 90) or up at the object, +y towards the camera:
+  // green, nearest, hides the centre from above.
+  auto top = gpu.render(scene, view_set(24).subspan(22, 1))[0];
+  const uint8_t* c = top.pixel(32, 32);
+  CHECK(int(c[1]) > 2 * std::max(int(c[0]), int(c[2])));
 }

@@ -6,8 +6,9 @@
 // they approximate (a voxelized sphere of radius 0.4 reaches IoU 0.94, no more); a thin part (a
 // rifle seen end-on, a lamp's arm) is one or two cells wide and its silhouette can be off by half
 // a cell on each side. So at 32^3 the check is the mean over views (above 0.9) and every view
-// above 0.6 -- a mirrored, transposed or shifted grid, or a camera at the wrong distance, is far
-// below that -- and at 128^3, where a cell is about a pixel, IoU above 0.9 in 95% of the views.
+// above 0.6 -- a grid mirrored, transposed or shifted against the mesh is far below that (the
+// mirrored grid is checked) -- and at 128^3, where a cell is about a pixel, IoU above 0.9 in 95%
+// of the views. (Both go through the same camera: data_render_test.cpp checks the camera itself.)
 #include <algorithm>
 #include <cstdio>
 

@@ -1,7 +1,5 @@
 // The store writer and reader together: what `nvs data make` writes, Dataset::open reads back,
 // and a failed object leaves nothing behind.
-#include <unistd.h>
-
 #include <filesystem>
 
 #include "support.hpp"
@@ -14,8 +12,8 @@ using namespace nvs::data;
 namespace fs = std::filesystem;
 
 TEST_CASE("a store written by StoreWriter reads back through Dataset::open", "[store]") {
-  const fs::path dir = fs::temp_directory_path() / ("nvs-store-test-" + std::to_string(::getpid()));
-  fs::remove_all(dir);
+  nvs::test::ScratchDir scratch("store-test");
+  const fs::path dir = scratch.path / "store";
   // An L-shaped block of cells as the object: a closed mesh with a known voxel grid.
   VoxelGrid shape = VoxelGrid::empty(4);
   shape.occupied[shape.index(1, 1, 1)] = shape.occupied[shape.index(2, 1, 1)] = shape.occupied[shape.index(1, 2, 1)] = 1;
@@ -61,5 +59,4 @@ TEST_CASE("a store written by StoreWriter reads back through Dataset::open", "[s
   CHECK_FALSE(fs::exists(dir / "chair" / ".tmp-broken"));
   // index.json refuses to list an object that is not there.
   CHECK_THROWS_WITH(store.write_index({bad}, 5), Catch::Contains("not complete"));
-  fs::remove_all(dir);
 }

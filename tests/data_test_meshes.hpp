@@ -1,6 +1,6 @@
 #pragma once
 // Closed test meshes with known volumes (box, UV sphere, torus), built here so the mesh-file and
-// voxelizer tests do not depend on the procedural shapes, and a scratch directory per test.
+// voxelizer tests do not depend on the procedural shapes.
 #include <unistd.h>
 
 #include <cmath>
@@ -8,25 +8,10 @@
 #include <glm/geometric.hpp>
 #include <string>
 
+#include "support.hpp"
 #include "trainer/data/mesh.hpp"
 
 namespace nvs::test {
-
-// A fresh directory under the system's temporary directory, removed with everything in it.
-struct ScratchDir {
-  std::filesystem::path path;
-  explicit ScratchDir(const std::string& what) {
-    static int n = 0;
-    path = std::filesystem::temp_directory_path() / ("nvs-" + what + "-" + std::to_string(::getpid()) + "-" + std::to_string(n++));
-    std::filesystem::remove_all(path);
-    std::filesystem::create_directories(path);
-  }
-  ~ScratchDir() {
-    std::error_code ec;
-    std::filesystem::remove_all(path, ec);
-  }
-  std::filesystem::path operator/(const std::string& name) const { return path / name; }
-};
 
 // Sum over the triangles of the signed volumes of the tetrahedra they make with the origin:
 // the enclosed volume, positive when the triangles face outward.

@@ -3,7 +3,6 @@
 #include "trainer/data/voxels.hpp"
 
 #include <catch2/catch.hpp>
-#include <chrono>
 #include <cstdio>
 #include <fstream>
 #include <functional>
@@ -244,18 +243,9 @@ TEST_CASE("voxelize is robust to a small hole and to inside-out meshes", "[voxel
   }
 }
 
-TEST_CASE("voxelize is fast on a 5000-triangle mesh", "[voxels]") {
-  Mesh sphere = test::uv_sphere(glm::vec3(0.0f), 0.45f, 72, 36);
-  REQUIRE(sphere.triangles() == 5040);
-  double best = 1e9;
-  size_t cells = 0;
-  for (int run = 0; run < 5; ++run) {
-    auto t0 = std::chrono::steady_clock::now();
-    cells = voxelize(sphere, 32).count();
-    best = std::min(best, std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
-  }
-  std::printf("voxelize %zu triangles at 32^3: %.2f ms (best of 5), %zu cells\n", sphere.triangles(), best * 1e3, cells);
-  CHECK(best < 0.05);
+// (Its speed is nvs-bench's "voxelize", not a timed test.)
+TEST_CASE("voxelize refuses a bad grid size and an empty mesh", "[voxels]") {
+  Mesh sphere = test::uv_sphere(glm::vec3(0.0f), 0.45f, 12, 6);
   CHECK_THROWS_WITH(voxelize(sphere, 0), Catch::Contains("grid size 0 is out of range"));
   CHECK_THROWS_WITH(voxelize(Mesh{}, 32), Catch::Contains("voxelize: the mesh has no triangles"));
 }

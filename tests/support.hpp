@@ -1,9 +1,13 @@
 #pragma once
 // Shared by the tests: one device context per test process (validation on, from CTest's
-// environment), random data, and closeness checks against CPU references.
+// environment), random data, closeness checks against CPU references, scratch directories.
 #include <catch2/catch.hpp>
 
+#include <unistd.h>
+
 #include <cmath>
+#include <filesystem>
+#include <string>
 #include <random>
 #include <vector>
 
@@ -13,6 +17,22 @@
 namespace nvs::test {
 
 Context& context();
+
+// A fresh directory under the system's temporary directory, removed with everything in it.
+struct ScratchDir {
+  std::filesystem::path path;
+  explicit ScratchDir(const std::string& what) {
+    static int n = 0;
+    path = std::filesystem::temp_directory_path() / ("nvs-" + what + "-" + std::to_string(::getpid()) + "-" + std::to_string(n++));
+    std::filesystem::remove_all(path);
+    std::filesystem::create_directories(path);
+  }
+  ~ScratchDir() {
+    std::error_code ec;
+    std::filesystem::remove_all(path, ec);
+  }
+  std::filesystem::path operator/(const std::string& name) const { return path / name; }
+};
 
 inline std::vector<float> random_values(size_t n, uint32_t seed, float lo = -1, float hi = 1) {
   std::mt19937 rng(seed);

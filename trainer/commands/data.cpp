@@ -5,7 +5,6 @@
 #include <cstdio>
 #include <filesystem>
 #include <memory>
-#include <nlohmann/json.hpp>
 #include <sstream>
 
 #include "commands.hpp"
@@ -13,7 +12,6 @@
 #include "engine/error.hpp"
 #include "progress.hpp"
 #include "trainer/data/dataset.hpp"
-#include "trainer/data/file_io.hpp"
 #include "trainer/data/image_text.hpp"
 #include "trainer/data/mesh_io.hpp"
 #include "trainer/data/shape_random.hpp"
@@ -56,22 +54,25 @@ struct Job {
 std::vector<Job> shapenet_jobs(const fs::path& root, const std::vector<std::string>& categories) {
   std::error_code ec;
   if (!fs::is_directory(root, ec)) throw Error(root.string() + ": no such ShapeNetCore directory");
+  // Entries that cannot be listed or stat'ed are skipped here; an object whose files cannot be
+  // read fails on its own, listed at the end.
+  auto subdirectories = [&](const fs::path& dir) {
+    std::vector<fs::path> out;
+    std::error_code e;
+    for (fs::directory_iterator it(dir, e), end; !e && it != end; it.increment(e))
+      if (it->is_directory(e)) out.push_back(it->path());
+    std::sort(out.begin(), out.end());
+    return out;
+  };
   std::vector<Job> jobs;
-  std::vector<fs::path> synsets;
-  for (auto& e : fs::directory_iterator(root, ec)) synsets.push_back(e.path());
-  std::sort(synsets.begin(), synsets.end());
-  for (const fs::path& s : synsets) {
+  for (const fs::path& s : subdirectories(root)) {
     auto category = category_for_synset(s.filename().string());
-    if (!category || !fs::is_directory(s)) continue;
+    if (!category) continue;
     if (!categories.empty() && std::find(categories.begin(), categories.end(), *category) == categories.end()) continue;
-    std::vector<fs::path> ids;
-    for (auto& e : fs::directory_iterator(s, ec))
-      if (e.is_directory()) ids.push_back(e.path());
-    std::sort(ids.begin(), ids.end());
-    for (const fs::path& d : ids) {
+    for (const fs::path& d : subdirectories(s)) {
       Job j;
       j.object = {std::string(*category), d.filename().string(), split_for(*category, d.filename().string())};
-      j.mesh = fs::exists(d / "model.obj") ? d / "model.obj" : d / "models" / "model_normalized.obj";
+      j.mesh = fs::exists(d / "model.obj", ec) ? d / "model.obj" : d / "models" / "model_normalized.obj";
       jobs.push_back(std::move(j));
     }
   }
@@ -88,11 +89,7 @@ struct MakeArgs {
 void data_make(const MakeArgs& a, const std::string& device) {
   std::vector<std::string> categories = split_list(a.categories);
   for (const std::string& c : categories)
-    if (!is_category(c)) {
-      std::string known;
-      for (auto k : data::categories()) known += (known.empty() ? "" : ", ") + std::string(k);
-      throw Error("--categories: unknown category '" + c + "' (known: " + known + ")");
-    }
+    if (!is_category(c)) throw Error("--categories: unknown category '" + c + "' (known: " + category_list() + ")");
   std::vector<Job> jobs;
   if (!a.shapenet.empty()) {
     jobs = shapenet_jobs(a.shapenet, categories);
@@ -251,13 +248,7 @@ void add_data(CLI::App& app, Common& common) {
     auto t0 = std::chrono::steady_clock::now();
     auto images = renderer.render(m, set, *mesh);
     double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
-    nlohmann::json list = nlohmann::json::array();
-    for (size_t i = 0; i < images.size(); ++i) {
-      write_png(images[i], fs::path(*out) / store::view_image_name(int(i)));
-      list.push_back({{"index", i}, {"azimuth", set[i].azimuth}, {"elevation", set[i].elevation}, {"distance", ro.camera.distance},
-                      {"fov", ro.camera.fov}, {"image", store::view_image_name(int(i))}});
-    }
-    write_file_atomically(fs::path(*out) / store::kViewsFile, nlohmann::json{{"views", list}}.dump(1) + "\n");
+    write_views(*out, images, set, ro.camera);
     std::printf("render: %zu views of %s (%zu triangles) at %d px in %.1f ms -> %s\n", images.size(), mesh->c_str(), m.triangles(), *size, ms,
                 out->c_str());
   });
@@ -272,9 +263,15 @@ void add_data(CLI::App& app, Common& common) {
   vox->add_option("--res", *res, "Resolution")->check(CLI::Range(4, 256));
   vox->callback([=] {
     Mesh m = read_mesh(*vmesh);
+    const Box box = bounds(m);
     normalize_to_unit_cube(m);
     auto t0 = std::chrono::steady_clock::now();
     VoxelGrid g = voxelize(m, *res, *surface ? Fill::InteriorAndSurface : Fill::Interior);
+    // The file maps the grid back onto the mesh's own coordinates, as binvox's files do: the
+    // cube of the longest side, centred on the bounding box.
+    const glm::vec3 extent = box.hi - box.lo;
+    g.scale = std::max({extent.x, extent.y, extent.z});
+    g.translate = 0.5f * (box.lo + box.hi) - 0.5f * g.scale;
     double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
     write_binvox(g, *vout);
     std::printf("voxelize: %s (%zu triangles) -> %s: %d^3, %zu occupied (%.1f%%), %.1f ms\n", vmesh->c_str(), m.triangles(), vout->c_str(), *res,

@@ -64,7 +64,8 @@ ObjectSample load_object(const ObjectEntry& e, size_t position, const BatchOptio
       throw Error(object_name(e) + ": view " + std::to_string(v) + " (" + e.images[v].string() + ") is " + std::to_string(im.width) + "x" +
                   std::to_string(im.height) + ", view 0 is " + std::to_string(width0) + "x" + std::to_string(height0));
     }
-    prepare_image_into(im, o.image_size, o.augment, mix_seed({o.seed, kAugmentStream, epoch, position, v}), s.images.data() + v * plane);
+    // One draw per object, shared by its views, as Pix2Vox's transforms draw once per sample.
+    prepare_image_into(im, o.image_size, o.augment, mix_seed({o.seed, kAugmentStream, epoch, position}), s.images.data() + v * plane);
   }
   VoxelGrid grid = read_voxels(e.voxels);
   s.voxel_dim = grid.dim;
@@ -154,7 +155,12 @@ struct BatchLoader::State {
       bool last = ++slot->finished == slot->members.size();
       if (last) {
         lock.unlock();
-        assemble(*slot);
+        try {
+          assemble(*slot);
+        } catch (...) {  // out of memory for the batch: next() reports it, the thread lives on
+          slot->error = std::current_exception();
+          slot->samples.clear();
+        }
         lock.lock();
         slot->ready = true;
       }

@@ -1,8 +1,11 @@
 #pragma once
 // Training batches in host memory, made on background threads ahead of the trainer: every
 // view of each object decoded from PNG, resized to the model's input size, augmented as in
-// Pix2Vox (DESIGN.md section 6) and laid out as the network reads it, with the object's voxels.
-// Deterministic: the same seed gives the same batches, whatever the number of threads.
+// Pix2Vox (DESIGN.md section 6; one draw per object, shared by its views, as Pix2Vox's
+// transforms draw once per sample) and laid out as the network reads it, with the object's
+// voxels. Deterministic: the same seed gives the same batches, whatever the number of threads.
+// No horizontal flip: a mirrored view of an object is not any view of that object.
+// DeviceBatches (device_batches.hpp) uploads them ahead of the device.
 #include <cstdint>
 #include <memory>
 #include <optional>

@@ -75,15 +75,6 @@ void decode_runs(FILE* f, int dim, uint8_t* occupied, const std::string& where) 
   if (n < total) throw Error(where + ": data ends after " + std::to_string(n) + " of " + std::to_string(total) + " voxels");
 }
 
-void append_header_floats(std::string& out, const char* key, std::initializer_list<float> values) {
-  out += key;
-  for (float v : values) {
-    out += ' ';
-    append_float(out, v);
-  }
-  out += '\n';
-}
-
 }  // namespace
 
 VoxelGrid read_binvox(const fs::path& path) {
@@ -159,8 +150,8 @@ void write_binvox(const VoxelGrid& grid, const fs::path& path) {
   if (grid.dim < 1 || grid.dim > kMaxDim || grid.occupied.size() != total)
     throw Error(path.string() + ": cannot write a grid of size " + std::to_string(grid.dim) + " with " + std::to_string(grid.occupied.size()) + " cells");
   std::string out = "#binvox 1\ndim " + std::to_string(dim) + " " + std::to_string(dim) + " " + std::to_string(dim) + "\n";
-  append_header_floats(out, "translate", {grid.translate.x, grid.translate.y, grid.translate.z});
-  append_header_floats(out, "scale", {grid.scale});
+  append_line(out, "translate", {grid.translate.x, grid.translate.y, grid.translate.z});
+  append_line(out, "scale", {grid.scale});
   out += "data\n";
   for (uint64_t n = 0; n < total;) {
     const uint8_t value = grid.occupied[memory_index(n, dim)] ? 1 : 0;

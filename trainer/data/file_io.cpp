@@ -3,7 +3,9 @@
 #include <fcntl.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <atomic>
+#include <cctype>
 #include <cerrno>
 #include <charconv>
 #include <cstdio>
@@ -67,11 +69,13 @@ void write_file_atomically(const fs::path& path, std::string_view bytes) {
 
 bool TextLines::next(std::string_view& line) {
   if (pos_ >= text_.size()) return false;
-  size_t end = text_.find('\n', pos_);
+  // "\n", "\r\n" and a lone "\r" all end a line, as in tinyobjloader's reader: a line this
+  // class checks is a line that library parses.
+  size_t end = text_.find_first_of("\r\n", pos_);
   if (end == std::string_view::npos) end = text_.size();
   line = text_.substr(pos_, end - pos_);
-  if (!line.empty() && line.back() == '\r') line.remove_suffix(1);
   pos_ = end + 1;
+  if (end < text_.size() && text_[end] == '\r' && pos_ < text_.size() && text_[pos_] == '\n') ++pos_;
   ++number_;
   return true;
 }
@@ -121,6 +125,21 @@ void append_float(std::string& out, float value) {
   char buffer[32];
   auto [end, ec] = std::to_chars(buffer, buffer + sizeof buffer, value);
   out.append(buffer, ec == std::errc() ? end : buffer);
+}
+
+void append_line(std::string& out, const char* key, std::initializer_list<float> values) {
+  out += key;
+  for (float v : values) {
+    out += ' ';
+    append_float(out, v);
+  }
+  out += '\n';
+}
+
+std::string lower_extension(const fs::path& path) {
+  std::string ext = path.extension().string();
+  std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return char(std::tolower(c)); });
+  return ext;
 }
 
 }  // namespace nvs::data

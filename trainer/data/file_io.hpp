@@ -5,6 +5,7 @@
 // rather than the silent 0 of atof.
 #include <cstdint>
 #include <filesystem>
+#include <initializer_list>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -38,5 +39,10 @@ bool parse_float(std::string_view token, float& value);
 bool parse_int(std::string_view token, int64_t& value);
 // The shortest text that reads back as exactly `value`.
 void append_float(std::string& out, float value);
+// "KEY v1 v2 ...\n", each value as append_float writes it (OBJ, MTL and binvox lines).
+void append_line(std::string& out, const char* key, std::initializer_list<float> values);
+
+// The file's extension in lower case, with its dot ("model.OBJ" -> ".obj").
+std::string lower_extension(const std::filesystem::path& path);
 
 }  // namespace nvs::data

@@ -194,6 +194,12 @@ Mesh read_obj(const fs::path& path) {
     Submesh sub;
     sub.first_index = uint32_t(mesh.indices.size());
     for (const tinyobj::index_t& c : corners[material]) {
+      // Checked again here, on what tinyobjloader made of the file: the line check above must
+      // not be the only thing between a hostile file and these reads.
+      if (c.vertex_index < 0 || size_t(c.vertex_index) >= attrib.vertices.size() / 3 || c.texcoord_index < -1 ||
+          (c.texcoord_index >= 0 && size_t(c.texcoord_index) >= attrib.texcoords.size() / 2) || c.normal_index < -1 ||
+          (c.normal_index >= 0 && size_t(c.normal_index) >= attrib.normals.size() / 3))
+        throw Error(path.string() + ": a face refers to a vertex, texture coordinate or normal the file does not have");
       auto [it, fresh] = vertex_of.try_emplace(CornerKey{c.vertex_index, c.texcoord_index, c.normal_index}, uint32_t(mesh.vertices.size()));
       if (fresh) {
         Vertex v;

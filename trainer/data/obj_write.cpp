@@ -14,15 +14,6 @@ namespace fs = std::filesystem;
 
 namespace {
 
-void append_floats(std::string& out, const char* key, std::initializer_list<float> values) {
-  out += key;
-  for (float v : values) {
-    out += ' ';
-    append_float(out, v);
-  }
-  out += '\n';
-}
-
 // Submesh names as they can appear in `usemtl` (tinyobjloader ends a name at white space),
 // each unique; empty, unusable or repeated ones are replaced by material_N.
 std::vector<std::string> material_names(const Mesh& mesh) {
@@ -60,7 +51,7 @@ void write_obj(const Mesh& mesh, const fs::path& dir, const std::string& stem) {
   for (size_t i = 0; i < mesh.submeshes.size(); ++i) {
     const Submesh& s = mesh.submeshes[i];
     mtl += "newmtl " + names[i] + "\n";
-    append_floats(mtl, "Kd", {s.color.r, s.color.g, s.color.b});
+    append_line(mtl, "Kd", {s.color.r, s.color.g, s.color.b});
     if (s.texture >= 0) {
       std::string file = stem + "_tex" + std::to_string(s.texture) + ".png";
       if (written.insert(s.texture).second) write_png(mesh.textures[size_t(s.texture)], dir / file);
@@ -72,9 +63,9 @@ void write_obj(const Mesh& mesh, const fs::path& dir, const std::string& stem) {
 
   std::string obj = "mtllib " + stem + ".mtl\n";
   for (const Vertex& v : mesh.vertices) {
-    append_floats(obj, "v", {v.position.x, v.position.y, v.position.z});
-    append_floats(obj, "vt", {v.uv.x, v.uv.y});
-    append_floats(obj, "vn", {v.normal.x, v.normal.y, v.normal.z});
+    append_line(obj, "v", {v.position.x, v.position.y, v.position.z});
+    append_line(obj, "vt", {v.uv.x, v.uv.y});
+    append_line(obj, "vn", {v.normal.x, v.normal.y, v.normal.z});
   }
   for (size_t i = 0; i < mesh.submeshes.size(); ++i) {
     const Submesh& s = mesh.submeshes[i];

@@ -38,6 +38,8 @@ Renderer::Renderer(Context& ctx, RenderOptions options) : options_(options), ctx
   d.height = uint32_t(options_.size * (kMaxViews / kTileColumns));
   d.samples = uint32_t(options_.samples);
   raster_ = std::make_unique<Raster>(ctx, d);
+  const uint8_t white[4] = {255, 255, 255, 255};
+  plain_ = raster_->texture(1, 1, white);  // bound where a submesh has no texture
 }
 
 Renderer::~Renderer() = default;
@@ -61,8 +63,6 @@ std::vector<Image> Renderer::render(const Mesh& mesh, std::span<const View> view
   auto as_bytes = [](const auto& v) { return std::span<const uint8_t>(reinterpret_cast<const uint8_t*>(v.data()), v.size() * sizeof(v[0])); };
   auto vertices = raster_->upload(as_bytes(mesh.vertices));
   auto indices = raster_->upload(as_bytes(mesh.indices));
-  const uint8_t white[4] = {255, 255, 255, 255};
-  auto plain = raster_->texture(1, 1, white);
   std::vector<std::shared_ptr<RasterTexture>> textures;
   for (const Image& t : mesh.textures) textures.push_back(raster_->texture(uint32_t(t.width), uint32_t(t.height), t.rgba));
 
@@ -77,7 +77,7 @@ std::vector<Image> Renderer::render(const Mesh& mesh, std::span<const View> view
     for (const Submesh& sub : mesh.submeshes) {
       const bool textured = sub.texture >= 0;
       push.color = glm::vec4(sub.color, textured ? 1.0f : 0.0f);
-      raster_->draw(*vertices, *indices, sub.first_index, sub.index_count, textured ? *textures[size_t(sub.texture)] : *plain, &push, sizeof push);
+      raster_->draw(*vertices, *indices, sub.first_index, sub.index_count, textured ? *textures[size_t(sub.texture)] : *plain_, &push, sizeof push);
     }
   }
   std::vector<uint8_t> atlas = raster_->end();

@@ -14,6 +14,7 @@
 namespace nvs {
 class Context;
 class Raster;
+class RasterTexture;
 }  // namespace nvs
 
 namespace nvs::data {
@@ -47,6 +48,7 @@ class Renderer {
   RenderOptions options_;
   Context& ctx_;
   std::unique_ptr<Raster> raster_;
+  std::shared_ptr<RasterTexture> plain_;
 };
 
 }  // namespace nvs::data

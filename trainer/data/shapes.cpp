@@ -58,12 +58,16 @@ bool is_category(std::string_view name) {
   return std::find(kNames.begin(), kNames.end(), name) != kNames.end();
 }
 
+std::string category_list() {
+  std::string known;
+  for (std::string_view n : kNames) known += (known.empty() ? "" : ", ") + std::string(n);
+  return known;
+}
+
 Mesh make_shape(std::string_view category, uint64_t index, uint64_t seed) {
   auto it = std::find_if(kCategories.begin(), kCategories.end(), [&](const Category& c) { return c.name == category; });
   if (it == kCategories.end()) {
-    std::string known;
-    for (std::string_view n : kNames) known += (known.empty() ? "" : ", ") + std::string(n);
-    throw Error("unknown category '" + std::string(category) + "' (known: " + known + ")");
+    throw Error("unknown category '" + std::string(category) + "' (known: " + category_list() + ")");
   }
   // Generators work in units of about the object's size; the minimum thickness is relative to
   // the longest side, which is known only once the object is built, so an object whose longest

@@ -13,6 +13,7 @@ namespace nvs::data {
 
 std::span<const std::string_view> categories();  // airplane ... watercraft, in the paper's order
 bool is_category(std::string_view name);
+std::string category_list();  // "airplane, bench, ...", for messages
 // Throws nvs::Error naming the category and listing the known ones if it is unknown. The mesh
 // is normalised to the unit cube (normalize_to_unit_cube).
 Mesh make_shape(std::string_view category, uint64_t index, uint64_t seed);

@@ -3,13 +3,16 @@
 // The writer follows this exactly; the reader rejects anything else with an error naming the
 // file.
 //
-// DIR/index.json, written last (after every object it lists is complete):
-//   {"format": "nvs-dataset", "version": 1, "views": 11 | 24, "image_size": 128, "seed": S,
+// DIR/index.json, written when a store is started (no objects: it records the settings) and
+// again at the end, listing only objects that are complete:
+//   {"format": "nvs-dataset", "version": 1, "views": 11 | 24, "image_size": 128, "voxel_dim": 32, "seed": S,
 //    "objects": [{"category": "chair", "id": "3f2a9c01d4e5b6a7", "split": "train"}, ...]}
 //   - category and id are plain names (not empty, not "." or "..", no '/' or '\\'): each names
 //     a directory below DIR, and an index must never make a reader look outside DIR;
 //   - split is "train", "val" or "test"; (category, id) is listed once;
-//   - image_size is the side of the square view images, in pixels; seed is the generator's
+//   - image_size is the side of the square view images, in pixels; voxel_dim the side of the
+//     voxel grids (written by the writer, which refuses to add to a store of other settings;
+//     the reader takes it from the binvox files); seed is the generator's
 //     seed (recorded for reproducibility; the reader does not need it). Other keys are ignored.
 //
 // DIR/<category>/<id>/, one per listed object:

@@ -3,7 +3,7 @@
 // under a temporary name and renamed into place when complete, so a killed run never leaves
 // half an object, and a rerun skips the objects already there.
 #include <filesystem>
-#include <functional>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -21,7 +21,8 @@ struct StoreObject {
 
 class StoreWriter {
  public:
-  // `views`: 11 or 24. Makes `dir` if needed; throws nvs::Error if it cannot be written.
+  // `views`: 11 or 24. Makes `dir` if needed; throws nvs::Error if it cannot be written, or if
+  // it holds a store made with other views, image size or voxel size.
   StoreWriter(std::filesystem::path dir, int views, const RenderOptions& render, int voxel_dim);
 
   std::filesystem::path object_dir(const StoreObject& o) const;
@@ -37,5 +38,8 @@ class StoreWriter {
   int views_, voxel_dim_;
   RenderOptions render_;
 };
+
+// One object's rendered views as the store holds them: NN.png and views.json in `dir`.
+void write_views(const std::filesystem::path& dir, const std::vector<Image>& images, std::span<const View> views, const Camera& camera);
 
 }  // namespace nvs::data
