@@ -12,8 +12,9 @@ add_executable(nvs-tests
   data_dataset_test.cpp  # data: datasets
   data_batches_test.cpp  # data: batches
   data_render_test.cpp data_store_test.cpp data_silhouette_test.cpp data_device_batches_test.cpp  # data: views, renderer, store, device batches
+  model_layers_test.cpp  # model: layers
 )
-target_link_libraries(nvs-tests PRIVATE nvs_data nvs_kernels Catch2::Catch2 nvs_warnings)
+target_link_libraries(nvs-tests PRIVATE nvs_data nvs_model nvs_kernels Catch2::Catch2 nvs_warnings)
 target_compile_definitions(nvs-tests PRIVATE NVS_REFERENCE_DIR="${CMAKE_SOURCE_DIR}/tests/reference")
 
 # Every test runs on the chosen device (lavapipe here and in CI) with the Khronos validation

@@ -16,6 +16,7 @@
 #include "kernels/optimizer.hpp"
 #include "kernels/pool.hpp"
 #include "kernels/softmax.hpp"
+#include "reference_case.hpp"
 #include "support.hpp"
 
 using namespace nvs;
@@ -26,26 +27,7 @@ namespace {
 constexpr double kPointwiseAtol = 1e-6, kPointwiseRtol = 1e-5;
 constexpr double kSumAtol = 1e-5, kSumRtol = 1e-4;
 
-// One reference case: its tensors on the host and, on demand, on the device.
-struct Case {
-  std::string name;
-  safetensors::File file;
-
-  explicit Case(std::string n)
-      : name(std::move(n)), file(safetensors::read(std::filesystem::path(NVS_REFERENCE_DIR) / (name + ".safetensors"))) {}
-
-  bool has(const std::string& t) const { return file.tensors.count(t) != 0; }
-  const safetensors::HostTensor& host(const std::string& t) const {
-    INFO(name << ": tensor " << t);
-    REQUIRE(has(t));
-    return file.tensors.at(t);
-  }
-  const std::vector<float>& values(const std::string& t) const { return host(t).data; }
-  const Shape& shape(const std::string& t) const { return host(t).shape; }
-  Tensor device(const std::string& t) const { return Tensor::from(test::context(), shape(t), values(t)); }
-  int meta_int(const std::string& k) const { return std::stoi(file.metadata.at(k)); }
-  float meta_float(const std::string& k) const { return std::stof(file.metadata.at(k)); }
-};
+using Case = test::ReferenceCase;
 
 // Every element within atol + rtol |want|; on failure the worst element is named.
 void check_close(const Case& c, const std::string& what, const std::vector<float>& got, const std::vector<float>& want,

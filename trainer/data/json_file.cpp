@@ -4,6 +4,7 @@
 #include <iterator>
 
 #include "engine/error.hpp"
+#include "file_io.hpp"
 
 namespace nvs::data {
 
@@ -11,11 +12,7 @@ namespace fs = std::filesystem;
 using json = nlohmann::json;
 
 json read_json_file(const fs::path& path) {
-  std::error_code ec;
-  if (!fs::is_regular_file(path, ec)) throw Error(path.string() + ": no such file");
-  std::ifstream in(path, std::ios::binary);
-  std::string text(std::istreambuf_iterator<char>(in), {});
-  if (in.bad()) throw Error(path.string() + ": read failed");
+  const std::string text = read_file_bytes(path);
   try {
     return json::parse(text);
   } catch (const json::parse_error& e) {

@@ -11,6 +11,7 @@
 
 #include "dataset.hpp"
 #include "engine/error.hpp"
+#include "file_io.hpp"
 #include "image.hpp"
 #include "json_file.hpp"
 
@@ -20,14 +21,11 @@ namespace fs = std::filesystem;
 
 // The non-empty lines of a small text file.
 static std::vector<std::string> read_lines(const fs::path& file) {
-  std::ifstream in(file);
-  if (!in) throw Error(file.string() + ": cannot open");
+  const std::string text = read_file_bytes(file);
+  TextLines in(text);
   std::vector<std::string> lines;
-  for (std::string line; std::getline(in, line);) {
-    if (!line.empty() && line.back() == '\r') line.pop_back();
-    if (line.find_first_not_of(" \t") != std::string::npos) lines.push_back(line);
-  }
-  if (in.bad()) throw Error(file.string() + ": read failed");
+  for (std::string_view line; in.next(line);)
+    if (line.find_first_not_of(" \t") != std::string_view::npos) lines.emplace_back(line);
   return lines;
 }
 
