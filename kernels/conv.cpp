@@ -443,6 +443,13 @@ const ConvSpec& Conv::spec() const { return impl_->spec; }
 const Shape& Conv::input_shape() const { return impl_->in_shape; }
 const Shape& Conv::output_shape() const { return impl_->out_shape; }
 const Shape& Conv::weight_shape() const { return impl_->w_shape; }
+uint64_t Conv::largest_binding_bytes() const {
+  const Impl& m = *impl_;
+  uint64_t most = std::max({uint64_t(shape_numel(m.in_shape)), uint64_t(shape_numel(m.out_shape)), uint64_t(shape_numel(m.w_shape))}) * 4;
+  for (const Tensor* t : {&m.scratch_x, &m.scratch_gy, &m.scratch_w, &m.scratch_partial})
+    if (t->defined()) most = std::max(most, t->bytes());
+  return most;
+}
 double Conv::flops() const {
   const Geometry& g = impl_->g;
   return 2.0 * double(g.batch) * double(g.cout) * double(prod(g.out)) * double(g.cin) * double(prod(g.k));

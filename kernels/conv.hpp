@@ -45,6 +45,9 @@ class Conv {
   const Shape& output_shape() const;
   const Shape& weight_shape() const;  // Cout x Cin x k.. (Cin x Cout x k.. when transposed)
   double flops() const;               // multiply-adds x 2 of one pass (each pass costs the same)
+  // The largest buffer any pass binds (activations, weight, the plan's scratch): what must fit
+  // the device's maxStorageBufferRange. Callers split a batch into chunks that fit.
+  uint64_t largest_binding_bytes() const;
 
   // y = conv(x, w) (+ bias, when defined).
   void forward(Recorder& rec, const Tensor& x, const Tensor& w, const Tensor& bias, const Tensor& y) const;

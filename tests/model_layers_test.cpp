@@ -156,6 +156,20 @@ TEST_CASE("Conv, transposed conv and linear layers match torch.nn modules", "[la
   }
 }
 
+TEST_CASE("A convolution whose batch is over the binding limit runs in chunks, with the same results", "[layers][pytorch][conv]") {
+  Context& ctx = test::context();
+  for (const char* name : {"conv3d", "conv_transpose3d"}) {
+    Reference r(name);
+    const bool transposed = std::string(name) == "conv_transpose3d";
+    // A limit of one byte: every sample is a chunk of its own.
+    Conv layer(ctx, r.shape("x"), transposed ? ConvSpec::conv_transpose3d(4, 2, 1) : ConvSpec::conv3d(3, 1, 1), transposed ? 3 : 4,
+               /*bias=*/!transposed, /*input_grad=*/true, /*binding_limit=*/1);
+    REQUIRE(r.shape("x")[0] > 1);
+    CHECK(layer.chunks() == r.shape("x")[0]);
+    check_module(r, layer);
+  }
+}
+
 TEST_CASE("Batch norm with a fused activation matches BatchNorm + LeakyReLU / ELU in train and eval mode", "[layers][pytorch]") {
   Context& ctx = test::context();
   for (const char* mode : {"train", "eval"}) {
