@@ -308,7 +308,7 @@ void convert(const std::vector<char>& raw, std::vector<float>& out) {
 
 }  // namespace
 
-File read(const std::filesystem::path& path) {
+File read(const std::filesystem::path& path, Int64s int64s) {
   Fd f;
   f.fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
   if (f.fd < 0) fail(path, std::string("cannot open: ") + std::strerror(errno));
@@ -368,9 +368,15 @@ File read(const std::filesystem::path& path) {
   std::vector<char> raw;
   for (const auto& [name, e] : parser.entries) {
     const auto [begin, end] = *e.offsets;
+    const uint64_t bytes = end - begin;
+    if (*e.dtype == DType::I64 && int64s == Int64s::Exact) {
+      Int64Tensor t{*e.shape, std::vector<int64_t>(size_t(bytes / 8))};
+      read_at(path, f.fd, t.data.data(), bytes, data_start + begin);
+      out.int64_tensors.emplace(name, std::move(t));
+      continue;
+    }
     HostTensor t;
     t.shape = *e.shape;
-    const uint64_t bytes = end - begin;
     t.data.resize(size_t(bytes / dtype_size(*e.dtype)));
     if (*e.dtype == DType::F32) {
       read_at(path, f.fd, t.data.data(), bytes, data_start + begin);
@@ -392,22 +398,27 @@ File read(const std::filesystem::path& path) {
 void write(const std::filesystem::path& path, const File& f) {
   json header = json::object();
   uint64_t offset = 0;
-  for (const auto& [name, t] : f.tensors) {
+  auto add = [&](const std::string& name, const std::vector<int64_t>& shape, size_t values, DType dtype) {
     if (name == "__metadata__") fail(path, "a tensor cannot be named \"__metadata__\"");
+    if (header.contains(name)) fail(path, "tensor " + quote_name(name) + " is both an F32 and an I64 tensor");
     uint64_t numel = 1;
     bool overflow = false;
-    for (int64_t d : t.shape) {
-      if (d < 0) fail(path, "tensor " + quote_name(name) + ": negative dimension in shape " + shape_str(t.shape));
+    for (int64_t d : shape) {
+      if (d < 0) fail(path, "tensor " + quote_name(name) + ": negative dimension in shape " + shape_str(shape));
       overflow = overflow || __builtin_mul_overflow(numel, uint64_t(d), &numel);
     }
-    if (std::find(t.shape.begin(), t.shape.end(), 0) != t.shape.end()) numel = 0, overflow = false;
-    if (overflow || numel != t.data.size())
-      fail(path, "tensor " + quote_name(name) + ": shape " + shape_str(t.shape) + " has " + std::to_string(numel) +
-                     " elements but the data has " + std::to_string(t.data.size()));
-    const uint64_t bytes = numel * 4;
-    header[name] = {{"dtype", "F32"}, {"shape", t.shape}, {"data_offsets", {offset, offset + bytes}}};
+    if (std::find(shape.begin(), shape.end(), 0) != shape.end()) numel = 0, overflow = false;
+    if (overflow || numel != values)
+      fail(path, "tensor " + quote_name(name) + ": shape " + shape_str(shape) + " has " + std::to_string(numel) +
+                     " elements but the data has " + std::to_string(values));
+    const uint64_t bytes = numel * dtype_size(dtype);
+    header[name] = {{"dtype", dtype_name(dtype)}, {"shape", shape}, {"data_offsets", {offset, offset + bytes}}};
     offset += bytes;
-  }
+  };
+  // The 8-byte values first, as the reference writer orders by dtype size: with the header
+  // 8-aligned, every tensor then starts aligned to its element size.
+  for (const auto& [name, t] : f.int64_tensors) add(name, t.shape, t.data.size(), DType::I64);
+  for (const auto& [name, t] : f.tensors) add(name, t.shape, t.data.size(), DType::F32);
   if (!f.metadata.empty()) header["__metadata__"] = f.metadata;
   std::string text;
   try {
@@ -434,6 +445,7 @@ void write(const std::filesystem::path& path, const File& f) {
   try {
     write_all(out.fd, len_bytes, 8);
     write_all(out.fd, text.data(), text.size());
+    for (const auto& [name, t] : f.int64_tensors) write_all(out.fd, t.data.data(), t.data.size() * sizeof(int64_t));
     for (const auto& [name, t] : f.tensors) write_all(out.fd, t.data.data(), t.data.size() * sizeof(float));
     if (::fsync(out.fd) != 0) throw std::system_error(errno, std::generic_category());
     int fd = out.fd;

@@ -8,6 +8,7 @@
 #include <cstring>
 #include <fstream>
 #include <limits>
+#include <nlohmann/json.hpp>
 #include <random>
 #include <string>
 
@@ -146,6 +147,50 @@ TEST_CASE("safetensors reads F64, I64 and I32 as float", "[safetensors]") {
   CHECK(f.tensors.at("i").data == std::vector<float>{7.0f, -2147483648.0f});
   CHECK(f.tensors.at("f").shape.empty());
   CHECK(f.tensors.at("f").data == std::vector<float>{0.5f});
+}
+
+TEST_CASE("safetensors writes I64 tensors and reads them back exactly", "[safetensors]") {
+  TempDir dir;
+  st::File f;
+  f.tensors["w"] = {{3}, {1.0f, 2.0f, 3.0f}};  // 12 bytes: an I64 after it would sit 4 bytes off
+  f.int64_tensors["bn.num_batches_tracked"] = {{}, {(int64_t(1) << 53) + 1}};  // no float holds it
+  f.int64_tensors["ids"] = {{2, 2}, {-1, INT64_MIN, INT64_MAX, 0}};
+  f.int64_tensors["none"] = {{0}, {}};
+  const fs::path p = dir / "mixed.safetensors";
+  st::write(p, f);
+
+  st::File exact = st::read(p, st::Int64s::Exact);
+  CHECK(exact.tensors.size() == 1);
+  CHECK(same_bits(exact.tensors.at("w").data, f.tensors["w"].data));
+  REQUIRE(exact.int64_tensors.size() == 3);
+  for (const auto& [name, t] : f.int64_tensors) {
+    INFO(name);
+    CHECK(exact.int64_tensors.at(name).shape == t.shape);
+    CHECK(exact.int64_tensors.at(name).data == t.data);
+  }
+  // By default I64 reads as float, as every other dtype.
+  st::File as_float = st::read(p);
+  CHECK(as_float.int64_tensors.empty());
+  CHECK(as_float.tensors.at("ids").data == std::vector<float>{-1.0f, -0x1p63f, 0x1p63f, 0.0f});
+  CHECK(as_float.tensors.at("bn.num_batches_tracked").shape.empty());
+
+  // The header says I64, and every tensor starts aligned to its element size.
+  std::string bytes = read_bytes(p);
+  uint64_t n = 0;
+  std::memcpy(&n, bytes.data(), 8);
+  const auto header = nlohmann::json::parse(bytes.substr(8, n));
+  CHECK(header.at("ids").at("dtype") == "I64");
+  CHECK(header.at("w").at("dtype") == "F32");
+  for (const auto& name : {"bn.num_batches_tracked", "ids"}) CHECK(header.at(name).at("data_offsets")[0].get<uint64_t>() % 8 == 0);
+  CHECK(bytes.size() == 8 + n + 8 * (1 + 4) + 4 * 3);
+
+  // A name in both maps, and an I64 shape that does not fit its data, are refused.
+  f.int64_tensors["w"] = {{1}, {7}};
+  CHECK_THROWS_WITH(st::write(p, f), p.string() + ": tensor 'w' is both an F32 and an I64 tensor");
+  f.int64_tensors.erase("w");
+  f.int64_tensors["ids"].shape = {3};
+  CHECK_THROWS_WITH(st::write(p, f), Catch::Contains("tensor 'ids': shape 3 has 3 elements but the data has 4"));
+  CHECK(st::read(p, st::Int64s::Exact).int64_tensors.at("ids").data.size() == 4);  // the file is untouched
 }
 
 TEST_CASE("safetensors writes atomically and refuses bad tensors", "[safetensors]") {

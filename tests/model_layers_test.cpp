@@ -13,7 +13,7 @@
 
 #include "engine/error.hpp"
 #include "engine/safetensors.hpp"
-#include "reference_case.hpp"
+#include "model_reference.hpp"
 #include "support.hpp"
 #include "trainer/model/activation.hpp"
 #include "trainer/model/batchnorm.hpp"
@@ -25,108 +25,12 @@
 
 using namespace nvs;
 using namespace nvs::model;
+using namespace nvs::test;
 using kernels::Act;
 using kernels::ConvSpec;
 using Catch::Matchers::Contains;
 
 namespace {
-
-constexpr double kAtol = 1e-5, kRtol = 1e-4;
-
-// A case of tests/reference/modules/.
-struct Reference : test::ReferenceCase {
-  explicit Reference(const std::string& n) : ReferenceCase("modules/" + n) {}
-  bool training() const { return meta("training") == "1"; }
-};
-
-struct Collected {
-  std::vector<Parameter*> params, buffers;
-  std::vector<Counter*> counters;
-};
-
-Collected collect(Layer& layer, const std::string& prefix = "") {
-  Collected c;
-  layer.collect(prefix, c.params, c.buffers);
-  layer.collect_counters(prefix, c.counters);
-  return c;
-}
-
-// Uploads state.<key> into every parameter and buffer and sets every counter, by name; the
-// collected names and the state_dict's keys must be the same set.
-void load_state(const Reference& r, Collected& c) {
-  std::set<std::string> torch_keys, ours;
-  for (const auto& [key, t] : r.file.tensors)
-    if (key.rfind("state.", 0) == 0) torch_keys.insert(key.substr(6));
-  for (Parameter* p : c.params) ours.insert(p->name);
-  for (Parameter* p : c.buffers) ours.insert(p->name);
-  for (Counter* k : c.counters) ours.insert(k->name);
-  INFO(r.name << ": state_dict keys");
-  CHECK(ours == torch_keys);
-  for (auto* list : {&c.params, &c.buffers})
-    for (Parameter* p : *list) {
-      INFO(r.name << ": " << p->name);
-      REQUIRE(r.shape("state." + p->name) == p->value.shape());
-      p->value.upload(r.values("state." + p->name));
-    }
-  for (Counter* k : c.counters) k->value = int64_t(r.values("state." + k->name).at(0));
-}
-
-// The largest |got - want| and whether every element is within atol + rtol |want|.
-struct Closeness {
-  double max_diff = 0;
-  bool ok = true;
-};
-Closeness compare(const std::vector<float>& got, const std::vector<float>& want, double atol, double rtol, float want_scale = 1) {
-  REQUIRE(got.size() == want.size());
-  Closeness c;
-  for (size_t i = 0; i < got.size(); ++i) {
-    const double w = double(want[i]) * want_scale, d = std::fabs(double(got[i]) - w);
-    c.max_diff = std::max(c.max_diff, d);
-    c.ok = c.ok && d <= atol + rtol * std::fabs(w);
-  }
-  return c;
-}
-
-// Runs the layer `uses` times (forward then backward, in one recording, gradients zeroed once
-// before) on the reference's x and grad_out, and checks out, grad_x, grad.<key> (times `uses`),
-// state_out.<key> and the counters; prints the worst differences.
-void check_module(const Reference& r, Layer& layer, int uses = 1, double atol = kAtol, double rtol = kRtol) {
-  Context& ctx = test::context();
-  Collected c = collect(layer);
-  load_state(r, c);
-  layer.set_training(r.training());
-  REQUIRE(layer.output_shape() == r.shape("out"));
-  Tensor x = r.device("x"), gy = r.device("grad_out");
-  Recorder rec(ctx);
-  zero_grads(rec, c.params);
-  const Tensor* out = nullptr;
-  const Tensor* gx = nullptr;
-  for (int u = 0; u < uses; ++u) {
-    out = &layer.forward(rec, x);
-    gx = &layer.backward(rec, gy);
-  }
-  rec.run();
-  auto expect = [&](const std::string& what, const std::vector<float>& got, const std::string& key, float scale = 1) {
-    const Closeness k = compare(got, r.values(key), atol, rtol, scale);
-    INFO(r.name << ": " << what << " max |engine - torch| " << k.max_diff);
-    CHECK(k.ok);
-    return k.max_diff;
-  };
-  const double out_diff = expect("out", out->download(), "out");
-  const double gx_diff = expect("grad_x", gx->download(), "grad_x");
-  double param_diff = 0, buffer_diff = 0;
-  for (Parameter* p : c.params)
-    param_diff = std::max(param_diff, expect("grad." + p->name, p->grad.download(), "grad." + p->name, float(uses)));
-  // Buffers move once per training forward: compared after one use only.
-  if (uses == 1)
-    for (Parameter* b : c.buffers) buffer_diff = std::max(buffer_diff, expect(b->name, b->value.download(), "state_out." + b->name));
-  for (Counter* k : c.counters) {
-    INFO(r.name << ": " << k->name);
-    CHECK(double(k->value) == r.values("state_out." + k->name).at(0) + (uses - 1) * (r.training() ? 1 : 0));
-  }
-  std::printf("%-26s x%d: max |engine - torch| out %.1e, grad_x %.1e, param grads %.1e, buffers %.1e (%zu parameters)\n",
-              r.name.c_str(), uses, out_diff, gx_diff, param_diff, buffer_diff, c.params.size());
-}
 
 std::vector<float> values_of(const Parameter& p) { return p.value.download(); }
 

@@ -11,6 +11,8 @@ training or eval mode, and backward from a random upstream gradient "grad_out". 
 num_batches_tracked (int64 in PyTorch) is saved as F32 like everything else. __metadata__ holds
 "op": "module", "module": the module's repr and "training". The files are written by
 make_reference.py's save(), which writes the safetensors format by hand.
+The pix2vox_* cases (model_case()) have several inputs and outputs: each input <in> is saved with
+grad_<in>, each output <out> with its random upstream gradient grad_<out>; see README.md.
 """
 import os
 import sys
@@ -62,6 +64,202 @@ def away_from_zero(*shape, scale=2.0):
     return away_from(sample(shape), [0.0], 1e-3, sample)
 
 
+# ---- Pix2Vox's decoder, merger and refiner (hzxie/Pix2Vox models/*.py), at tiny widths ------
+# TCONV_USE_BIAS = False, LEAKY_VALUE = 0.2. The widths are parameters, as on the C++ side.
+
+
+def tconv_bn_relu(cin, cout):
+    return nn.Sequential(nn.ConvTranspose3d(cin, cout, kernel_size=4, stride=2, padding=1, bias=False),
+                         nn.BatchNorm3d(cout), nn.ReLU())
+
+
+class Decoder(nn.Module):
+    """widths[0] channels at 2^3, one ConvTranspose3d k4 s2 p1 + BN + ReLU per further width
+    (four of them: 2^3 -> 32^3), then ConvTranspose3d k1 + sigmoid: the coarse volume."""
+
+    def __init__(self, widths):
+        super().__init__()
+        self.c0 = widths[0]
+        for i in range(1, len(widths)):
+            self.add_module(f"layer{i}", tconv_bn_relu(widths[i - 1], widths[i]))
+        self.add_module(f"layer{len(widths)}", nn.Sequential(
+            nn.ConvTranspose3d(widths[-1], 1, kernel_size=1, bias=False), nn.Sigmoid()))
+
+    def forward(self, x):
+        layers = list(self.children())
+        v = x.view(-1, self.c0, 2, 2, 2)
+        for layer in layers[:-1]:
+            v = layer(v)
+        coarse = layers[-1](v)
+        return {"raw": torch.cat((v, coarse), dim=1), "coarse": coarse}
+
+
+class MergerScores(nn.Module):
+    """The merger's per-view score network: Conv3d k3 p1 + BN + LeakyReLU(0.2) per width."""
+
+    def __init__(self, widths):
+        super().__init__()
+        for i in range(1, len(widths)):
+            self.add_module(f"layer{i}", nn.Sequential(
+                nn.Conv3d(widths[i - 1], widths[i], kernel_size=3, padding=1),
+                nn.BatchNorm3d(widths[i]), nn.LeakyReLU(0.2)))
+
+    def forward(self, raw):
+        for layer in self.children():
+            raw = layer(raw)
+        return raw
+
+
+def fuse(scores, coarse, pairs):
+    """3D-NVS's fusion of view pairs (DESIGN.md section 5, Pix2Vox's merger on two views): per
+    pair, softmax of the two score maps across the views, weighted sum of the two coarse
+    volumes, clamp to [0, 1]."""
+    fused = []
+    for b, c in pairs:
+        w = torch.softmax(torch.stack((scores[b], scores[c])), dim=0)
+        fused.append(torch.clamp(w[0] * coarse[b] + w[1] * coarse[c], min=0, max=1))
+    return torch.stack(fused)
+
+
+class Refiner(nn.Module):
+    """Pix2Vox's refiner: widths (1, c1, c2, c3) down (Conv3d k4 p2 + BN + LeakyReLU(0.2) +
+    MaxPool3d 2, 32^3 -> 4^3), Linear c3*4^3 -> hidden -> c3*4^3 (+ ReLU each), up with skips."""
+
+    def __init__(self, widths, hidden, size=32):
+        super().__init__()
+        c = widths
+        self.least = size // 8
+        self.flat = c[3] * self.least ** 3
+        down = lambda a, b: nn.Sequential(nn.Conv3d(a, b, kernel_size=4, padding=2), nn.BatchNorm3d(b),
+                                          nn.LeakyReLU(0.2), nn.MaxPool3d(kernel_size=2))
+        self.layer1, self.layer2, self.layer3 = down(c[0], c[1]), down(c[1], c[2]), down(c[2], c[3])
+        self.layer4 = nn.Sequential(nn.Linear(self.flat, hidden), nn.ReLU())
+        self.layer5 = nn.Sequential(nn.Linear(hidden, self.flat), nn.ReLU())
+        self.layer6 = tconv_bn_relu(c[3], c[2])
+        self.layer7 = tconv_bn_relu(c[2], c[1])
+        self.layer8 = nn.Sequential(nn.ConvTranspose3d(c[1], c[0], kernel_size=4, stride=2, padding=1, bias=False),
+                                    nn.Sigmoid())
+
+    def forward(self, v32l):
+        v16l = self.layer1(v32l)
+        v8l = self.layer2(v16l)
+        v4l = self.layer3(v8l)
+        f = self.layer5(self.layer4(v4l.view(-1, self.flat)))
+        v4r = v4l + f.view(v4l.shape)
+        v8r = v8l + self.layer6(v4r)
+        v16r = v16l + self.layer7(v8r)
+        return {"out": (v32l + self.layer8(v16r)) * 0.5}
+
+
+def kink_gaps(module, run):
+    """Runs run() with hooks on module's ReLUs, LeakyReLUs and max-pools, and returns the
+    smallest |input| at an activation and the smallest gap between the two largest values of a
+    pooling window: how far the data stays from where rounding could change a branch."""
+    gaps = {"activation": float("inf"), "pool": float("inf")}
+
+    def act(m, inp, out):
+        gaps["activation"] = min(gaps["activation"], inp[0].detach().abs().min().item())
+
+    def pool(m, inp, out):
+        k = m.kernel_size
+        x = inp[0].detach()
+        w = x.unfold(2, k, k).unfold(3, k, k).unfold(4, k, k).reshape(*x.shape[:2], -1, k ** 3)
+        top = w.topk(2, dim=-1).values
+        gaps["pool"] = min(gaps["pool"], (top[..., 0] - top[..., 1]).min().item())
+
+    hooks = []
+    for m in module.modules():
+        if isinstance(m, (nn.ReLU, nn.LeakyReLU)):
+            hooks.append(m.register_forward_hook(act))
+        elif isinstance(m, nn.MaxPool3d):
+            hooks.append(m.register_forward_hook(pool))
+    result = run()
+    for h in hooks:
+        h.remove()
+    return result, gaps
+
+
+KINK_GAP = 1e-5
+
+
+def model_case(name, make, inputs, forward, upstream, training=True, metadata=None):
+    """Like case(), for a module with several inputs and outputs. inputs: (name, function of
+    nothing) pairs, drawn in that order after the module; forward(module, **inputs) gives a dict
+    of outputs; each output named in upstream gets a random normal gradient "grad_<output>" (drawn
+    in upstream's order) and the loss is the sum of sum(output * grad_<output>). Saves the
+    inputs, every output, grad_<input>, state.*, grad.* and state_out.* as case() does.
+    The seed is hash_seed(name); should an activation's input come within KINK_GAP of its kink,
+    or a pooling window's two largest values within KINK_GAP of each other, the case draws
+    again from hash_seed(name + "#1"), "#2", ... (metadata "attempt")."""
+    for attempt in range(100):
+        torch.manual_seed(hash_seed(name if attempt == 0 else f"{name}#{attempt}"))
+        module = make()
+        randomise_batchnorms(module)
+        module.train(training)
+        leaves = {k: f().detach().requires_grad_(True) for k, f in inputs}
+        tensors = {"state." + k: v.clone() for k, v in module.state_dict().items()}
+        outs, gaps = kink_gaps(module, lambda: forward(module, **leaves))
+        if min(gaps.values()) >= KINK_GAP:
+            break
+    else:
+        raise RuntimeError(f"{name}: no draw clear of the kinks")
+    loss = 0
+    for k in upstream:
+        g = torch.randn(outs[k].shape)
+        tensors["grad_" + k] = g
+        loss = loss + (outs[k] * g).sum()
+    loss.backward()
+    tensors.update(leaves)
+    tensors.update(outs)
+    for k, v in leaves.items():
+        tensors["grad_" + k] = v.grad
+    for k, p in module.named_parameters():
+        tensors["grad." + k] = p.grad
+    for k, b in module.named_buffers():
+        tensors["state_out." + k] = b
+    meta = {"generator": "tests/reference/make_model_reference.py", "op": "module",
+            "module": repr(module).replace("\n", " "), "training": int(training), "attempt": attempt,
+            "min_activation_input": f"{gaps['activation']:.3g}"}
+    if gaps["pool"] != float("inf"):
+        meta["min_pool_gap"] = f"{gaps['pool']:.3g}"
+    meta.update(metadata or {})
+    save(os.path.join(OUT, name), tensors, meta)
+    print(f"  {name}: attempt {attempt}, smallest |activation input| {gaps['activation']:.3g}, "
+          f"pool gap {gaps['pool']:.3g}", file=sys.stderr)
+
+
+DECODER_WIDTHS = (16, 8, 4, 2, 2)
+MERGER_WIDTHS = (5, 4, 2, 1)
+MERGER_PAIRS = ((0, 0), (0, 1), (0, 2))
+REFINER_WIDTHS, REFINER_HIDDEN = (1, 2, 4, 8), 16
+
+
+def pix2vox():
+    c0 = DECODER_WIDTHS[0]
+    model_case("pix2vox_decoder", lambda: Decoder(DECODER_WIDTHS),
+               [("x", lambda: torch.randn(1, c0 // 2, 4, 4))],  # one view: [1, c0/2, 4, 4] = [1, c0, 2, 2, 2]
+               lambda m, x: m(x), ["raw", "coarse"],
+               metadata={"widths": ",".join(map(str, DECODER_WIDTHS))})
+
+    def merger(m, x, coarse):
+        scores = m(x)
+        return {"scores": scores, "fused": fuse(scores, coarse, MERGER_PAIRS)}
+
+    views, size = 3, 6
+    inside = lambda s: torch.rand(s)
+    model_case("pix2vox_merger", lambda: MergerScores(MERGER_WIDTHS),
+               [("x", lambda: torch.randn(views, MERGER_WIDTHS[0], size, size, size)),
+                ("coarse", lambda: away_from(inside((views, 1, size, size, size)), [0.0, 1.0], 1e-3, inside))],
+               merger, ["fused"],
+               metadata={"widths": ",".join(map(str, MERGER_WIDTHS)),
+                         "pairs": ";".join(f"{b},{c}" for b, c in MERGER_PAIRS)})
+
+    model_case("pix2vox_refiner", lambda: Refiner(REFINER_WIDTHS, REFINER_HIDDEN),
+               [("x", lambda: away_from(inside((1, 1, 32, 32, 32)), [0.0, 1.0], 1e-3, inside))],
+               lambda m, x: m(x), ["out"],
+               metadata={"widths": ",".join(map(str, REFINER_WIDTHS)), "hidden": str(REFINER_HIDDEN)})
+
+
 def main():
     torch.set_num_threads(1)  # one summation order, run to run
     torch.use_deterministic_algorithms(True)
@@ -91,6 +289,7 @@ def main():
         nn.Sequential(nn.Conv3d(2, 4, 3, padding=1), nn.BatchNorm3d(4), nn.LeakyReLU(0.2), nn.MaxPool3d(2)),
         nn.Sequential(nn.ConvTranspose3d(4, 2, 4, stride=2, padding=1, bias=False), nn.BatchNorm3d(2), nn.ReLU()),
         nn.Conv3d(2, 1, 1), nn.Sigmoid()), lambda: torch.randn(2, 2, 6, 6, 6))
+    pix2vox()
 
     folder = os.path.join(HERE, OUT)
     total = sum(os.path.getsize(os.path.join(folder, f)) for f in os.listdir(folder) if f.endswith(".safetensors"))

@@ -1,0 +1,143 @@
+// The whole 3D-NVS training step at tiny widths: it runs, its loss and p are what they must
+// be, its gradients match finite differences of its own loss, every module receives gradient,
+// and Adam on it overfits two objects.
+#include <cmath>
+#include <cstdio>
+
+#include "kernels/optimizer.hpp"
+#include "kernels/random.hpp"
+#include "support.hpp"
+#include "trainer/model/init.hpp"
+#include "trainer/model/nvs_model.hpp"
+
+using namespace nvs;
+using namespace nvs::model;
+
+namespace {
+
+// The small preset's structure at a few channels per layer, 28 px images, 2 views (the cost on
+// lavapipe is in the 32^3 volumes of every pair, which no width makes small).
+ModelConfig tiny() {
+  ModelConfig c = preset("small");
+  c.image_size = 28;
+  c.views = 2;
+  c.trunk.stages = {{{4}, true, kernels::Act::Relu, false}};
+  c.trunk.head_channels = 4;
+  c.trunk.head_padding = 0;  // 28 -> 26 -> 24, pool 3 -> 8
+  c.trunk.head_pool = 3;
+  c.trunk.encoder_channels = 2;  // viewed as 16 x 2^3
+  c.nvs_head = {4, 8};
+  c.decoder.channels = {8, 4, 2, 2};
+  c.fusion.channels = {2, 1};
+  c.refiner = {{2, 2, 2}, 8};
+  return c;
+}
+
+struct Fixture {
+  Context& ctx = test::context();
+  ModelConfig config = tiny();
+  NvsModel model{ctx, config, 2};
+  Tensor images = Tensor::empty(ctx, {2, 2, 3, 28, 28});
+  Tensor voxels;
+  std::vector<int> base = {1, 0};
+
+  Fixture() {
+    Recorder rec(ctx);
+    initialize(rec, model.parameters(), 1);
+    initialize(rec, model.buffers(), 1);
+    kernels::random_uniform(rec, images, 11, 0, -1.0f, 1.0f);
+    rec.run();
+    // Two objects: a ball and a slab.
+    std::vector<float> t(2 * 32768, 0.0f);
+    for (int x = 0; x < 32; ++x)
+      for (int y = 0; y < 32; ++y)
+        for (int z = 0; z < 32; ++z) {
+          const float dx = x - 15.5f, dy = y - 15.5f, dz = z - 15.5f;
+          t[size_t((x * 32 + y) * 32 + z)] = dx * dx + dy * dy + dz * dz < 100 ? 1.0f : 0.0f;
+          t[32768 + size_t((x * 32 + y) * 32 + z)] = (y > 10 && y < 16) ? 1.0f : 0.0f;
+        }
+    voxels = Tensor::from(ctx, {2, 32768}, t);
+  }
+  float step() {
+    Recorder rec(ctx);
+    model.record_step(rec, images, voxels, base);
+    rec.run();
+    return model.loss().download()[0];
+  }
+};
+
+}  // namespace
+
+TEST_CASE("The training step runs: finite loss, p a distribution, gradient in every module", "[step][conv]") {
+  Fixture f;
+  const float loss = f.step();
+  CHECK(std::isfinite(loss));
+  CHECK(loss > 0.1f);
+  CHECK(loss < 2.0f);
+  auto p = f.model.probabilities().download();
+  for (int b = 0; b < 2; ++b) {
+    double sum = 0;
+    for (int i = 0; i < 2; ++i) sum += p[size_t(b * 2 + i)];
+    CHECK(std::fabs(sum - 1.0) < 1e-5);
+  }
+  for (const char* module : {"encoder.vgg.", "encoder.layer3.", "nvs_net.", "decoder.layer1.", "decoder.layer5.", "merger.", "refiner.layer1.", "refiner.layer8."}) {
+    double largest = 0;
+    for (Parameter* q : f.model.parameters())
+      if (q->name.rfind(module, 0) == 0)
+        for (float g : q->grad.download()) largest = std::max(largest, double(std::fabs(g)));
+    INFO(module);
+    CHECK(largest > 0);
+    CHECK(std::isfinite(largest));
+  }
+  std::printf("training step at tiny widths: loss %.4f, %zu parameter tensors\n", loss, f.model.parameters().size());
+}
+
+TEST_CASE("The training step's gradients match central differences of its loss", "[step][conv]") {
+  Fixture f;
+  f.step();
+  // One element each of NVS-Net (through p), the refiner, the decoder and the trunk (through both uses).
+  for (const char* name : {"nvs_net.layer3.0.bias", "refiner.layer8.0.weight", "encoder.layer3.0.weight"}) {
+    Parameter* q = nullptr;
+    for (Parameter* c : f.model.parameters())
+      if (c->name == name) q = c;
+    REQUIRE(q);
+    f.step();
+    std::vector<float> value = q->value.download(), grad = q->grad.download();
+    size_t at = 0;
+    for (size_t i = 0; i < grad.size(); ++i)
+      if (std::fabs(grad[i]) > std::fabs(grad[at])) at = i;
+    const float h = 1e-2f * std::max(1.0f, std::fabs(value[at]));
+    auto loss_at = [&](float x) {
+      std::vector<float> v = value;
+      v[at] = x;
+      q->value.upload(v);
+      return double(f.step());
+    };
+    const double numeric = (loss_at(value[at] + h) - loss_at(value[at] - h)) / (2.0 * double(h));
+    q->value.upload(value);
+    const double rel = std::fabs(numeric - grad[at]) / std::max(std::fabs(numeric), 1e-6);
+    std::printf("  %-26s[%zu]: analytic %.6g, central difference %.6g (relative %.1e)\n", name, at, double(grad[at]), numeric, rel);
+    INFO(name);
+    CHECK(rel < 0.05);
+  }
+}
+
+TEST_CASE("Adam on the training step overfits two objects: the loss falls by more than half in 20 steps", "[step][conv]") {
+  Fixture f;
+  std::vector<std::pair<Tensor, Tensor>> pg;
+  for (Parameter* q : f.model.parameters()) pg.emplace_back(q->value, q->grad);
+  kernels::OptimizerConfig oc;
+  oc.lr = 1e-2f;
+  kernels::Optimizer adam(f.ctx, oc, pg);
+  float first = 0, last = 0;
+  for (int s = 1; s <= 20; ++s) {
+    Recorder rec(f.ctx);
+    f.model.record_step(rec, f.images, f.voxels, f.base);
+    adam.step(rec, s);
+    rec.run();
+    last = f.model.loss().download()[0];
+    if (s == 1) first = last;
+  }
+  std::printf("overfit, 20 Adam steps on 2 objects: loss %.4f -> %.4f\n", first, last);
+  CHECK(last < 0.5f * first);
+}

@@ -1,0 +1,62 @@
+#pragma once
+// The 3D-NVS model and its training step (DESIGN.md section 5). Every view of every object in
+// the batch is folded into one batch of B V images, so each module runs once per step:
+//   features = Encoder(all views)                      (B V) x C x 8 x 8
+//   p        = softmax(NvsHead(features of each base)) B x V
+//   raw      = Decoder(features), coarse its last channel
+//   scores   = the fusion's score net(raw), once per view
+//   fused    = pairs (base b, candidate i) weighted by the softmax of their two scores
+//   v        = Refiner(fused)                          one volume per pair
+//   loss     = mean BCE(sum_i p_i v_i, t)              (kernels::WeightedBce)
+// and the backward of all of it, the trunk's gradient from both its uses (the reconstruction
+// of every view, and NVS-Net on the base view) added up. state_dict prefixes: encoder.,
+// nvs_net., decoder., merger., refiner.
+#include <memory>
+#include <vector>
+
+#include "engine/recorder.hpp"
+#include "kernels/loss.hpp"
+#include "trainer/model/config.hpp"
+#include "trainer/model/decoder.hpp"
+#include "trainer/model/encoder.hpp"
+#include "trainer/model/fusion.hpp"
+#include "trainer/model/nvs_head.hpp"
+#include "trainer/model/refiner.hpp"
+
+namespace nvs::model {
+
+class NvsModel {
+ public:
+  NvsModel(Context& ctx, const ModelConfig& config, int batch);
+
+  int batch() const { return B_; }
+  int views() const { return V_; }
+  // Records one training step's forward and backward (gradients zeroed first; the optimizer is
+  // the caller's): images B x V x 3 x H x W, voxels B x D^3 (0 or 1), base[b] in [0, V).
+  void record_step(Recorder& rec, const Tensor& images, const Tensor& voxels, const std::vector<int>& base);
+  const Tensor& loss() const { return loss_; }            // 1 value, after the step ran
+  const Tensor& probabilities() const { return p_; }      // B x V
+  const Tensor& reconstructions() const;                  // (B V) x 1 x D^3, pair b V + i
+
+  const std::vector<Parameter*>& parameters() const { return params_; }
+  const std::vector<Parameter*>& buffers() const { return buffers_; }
+  const std::vector<Counter*>& counters() const { return counters_; }
+  void set_training(bool on);
+
+ private:
+  int B_, V_, dim_;
+  int64_t S_;
+  Encoder encoder_;
+  NvsHead head_;
+  Decoder decoder_;
+  Sequential scores_;
+  PairFusion fusion_;
+  Refiner refiner_;
+  kernels::WeightedBce loss_fn_;
+  Tensor base_features_, p_, loss_, dv_, dp_, dlogits_;
+  std::vector<int> base_;
+  std::vector<Parameter*> params_, buffers_;
+  std::vector<Counter*> counters_;
+};
+
+}  // namespace nvs::model
