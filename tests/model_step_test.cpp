@@ -15,21 +15,22 @@ using namespace nvs::model;
 
 namespace {
 
-// The small preset's structure at a few channels per layer, 28 px images, 2 views (the cost on
+// The small preset's structure at a few channels per layer (on lavapipe a convolution with so
+// few output channels costs about what one with 16 does: its tiles are mostly padding), 28 px images, 2 views (the cost on
 // lavapipe is in the 32^3 volumes of every pair, which no width makes small).
 ModelConfig tiny() {
   ModelConfig c = preset("small");
   c.image_size = 28;
   c.views = 2;
-  c.trunk.stages = {{{4}, true, kernels::Act::Relu, false}};
-  c.trunk.head_channels = 4;
+  c.trunk.stages = {{{8}, true, kernels::Act::Relu, false}};
+  c.trunk.head_channels = 8;
   c.trunk.head_padding = 0;  // 28 -> 26 -> 24, pool 3 -> 8
   c.trunk.head_pool = 3;
-  c.trunk.encoder_channels = 2;  // viewed as 16 x 2^3
-  c.nvs_head = {4, 8};
-  c.decoder.channels = {8, 4, 2, 2};
-  c.fusion.channels = {2, 1};
-  c.refiner = {{2, 2, 2}, 8};
+  c.trunk.encoder_channels = 4;  // viewed as 32 x 2^3
+  c.nvs_head = {8, 16};
+  c.decoder.channels = {16, 8, 8, 8};
+  c.fusion.channels = {4, 1};
+  c.refiner = {{4, 8, 8}, 32};
   return c;
 }
 
