@@ -97,7 +97,7 @@ TEST_CASE("The training step's gradients match central differences of its loss",
   Fixture f;
   f.step();
   // One element each of NVS-Net (through p), the refiner, the decoder and the trunk (through both uses).
-  for (const char* name : {"nvs_net.layer3.0.bias", "refiner.layer8.0.weight", "encoder.layer3.0.weight"}) {
+  for (const char* name : {"nvs_net.layer3.0.weight", "refiner.layer8.0.weight", "encoder.layer3.0.weight"}) {
     Parameter* q = nullptr;
     for (Parameter* c : f.model.parameters())
       if (c->name == name) q = c;
@@ -107,7 +107,7 @@ TEST_CASE("The training step's gradients match central differences of its loss",
     size_t at = 0;
     for (size_t i = 0; i < grad.size(); ++i)
       if (std::fabs(grad[i]) > std::fabs(grad[at])) at = i;
-    const float h = 1e-2f * std::max(1.0f, std::fabs(value[at]));
+    const float h = 3e-3f * std::max(1.0f, std::fabs(value[at]));  // small: ReLU and max-pool kinks lie near
     auto loss_at = [&](float x) {
       std::vector<float> v = value;
       v[at] = x;
