@@ -12,7 +12,7 @@ namespace {
 Shape volume_of(int64_t n, int dim) { return {n, 1, dim, dim, dim}; }
 
 int checked_batch(const ModelConfig& c, int batch) {
-  if (c.mode != Mode::Nvs) throw Error("NvsModel: the 3d-nvs mode only (the pix2vox reconstructor trains through its own step)");
+  if (c.mode != Mode::Nvs) throw Error("NvsModel: builds the 3d-nvs mode; the pix2vox mode's training step (random pairs, equal weights) is not built yet");
   if (batch < 1 || c.views < 2) throw Error("NvsModel: a batch of at least 1 and at least 2 views expected");
   if (c.voxel_dim != 32 || c.decoder.channels.size() != 4)
     throw Error("NvsModel: the decoder's four up-samplings and the refiner make 32^3 volumes, not " + std::to_string(c.voxel_dim) + "^3");
@@ -69,7 +69,6 @@ void NvsModel::record_step(Recorder& rec, const Tensor& images, const Tensor& vo
     throw Error("training step: images " + shape_string(images.shape()) + ", expected " + shape_string({B_, V_, 3, in[2], in[3]}));
   if (voxels.shape() != Shape{B_, S_}) throw Error("training step: voxels " + shape_string(voxels.shape()) + ", expected " + shape_string({B_, S_}));
   if (base.size() != size_t(B_)) throw Error("training step: " + std::to_string(base.size()) + " base views for a batch of " + std::to_string(B_));
-  base_ = base;
   zero_grads(rec, params_);
 
   // Forward.

@@ -54,7 +54,6 @@ class NvsModel {
   Refiner refiner_;
   kernels::WeightedBce loss_fn_;
   Tensor base_features_, p_, loss_, dv_, dp_, dlogits_;
-  std::vector<int> base_;
   std::vector<Parameter*> params_, buffers_;
   std::vector<Counter*> counters_;
 };
