@@ -1,6 +1,7 @@
 // The whole 3D-NVS training step at tiny widths: it runs, its loss and p are what they must
 // be, its gradients match finite differences of its own loss, every module receives gradient,
 // and Adam on it overfits two objects.
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 
@@ -141,4 +142,34 @@ TEST_CASE("Adam on the training step overfits two objects: the loss falls by mor
   }
   std::printf("overfit, 20 Adam steps on 2 objects: loss %.4f -> %.4f\n", first, last);
   CHECK(last < 0.5f * first);
+}
+
+TEST_CASE("The pix2vox mode trains the reconstructor alone on view pairs: the loss is the pair's BCE", "[step][conv]") {
+  Context& ctx = test::context();
+  ModelConfig c = tiny();
+  c.mode = Mode::Pix2Vox;
+  NvsModel model(ctx, c, 2);
+  for (Parameter* q : model.parameters()) CHECK(q->name.rfind("nvs_net.", 0) != 0);
+  Tensor images = Tensor::empty(ctx, {2, 2, 3, 28, 28});
+  std::vector<float> t(2 * 32768);
+  for (size_t i = 0; i < t.size(); ++i) t[i] = (i / 977) % 3 == 0 ? 1.0f : 0.0f;
+  Tensor voxels = Tensor::from(ctx, {2, 32768}, t);
+  Recorder rec(ctx);
+  initialize(rec, model.parameters(), 2);
+  initialize(rec, model.buffers(), 2);
+  kernels::random_uniform(rec, images, 12, 0, -1.0f, 1.0f);
+  model.record_step(rec, images, voxels, {0, 0});
+  rec.run();
+  // mean over both samples and every voxel of BCE(v of pair (b, 1), t), clamped as the kernel does
+  const std::vector<float> v = model.reconstructions().download();
+  double want = 0;
+  for (int b = 0; b < 2; ++b)
+    for (size_t i = 0; i < 32768; ++i) {
+      const double r = std::clamp(double(v[(size_t(b) * 2 + 1) * 32768 + i]), 1e-7, 1 - 1e-7), y = t[size_t(b) * 32768 + i];
+      want -= (y * std::log(r) + (1 - y) * std::log(1 - r)) / (2.0 * 32768);
+    }
+  const double got = model.loss().download()[0];
+  std::printf("pix2vox mode: loss %.6f, host BCE of the (0, 1) pairs %.6f\n", got, want);
+  CHECK(std::fabs(got - want) < 1e-4 * want);
+  CHECK_THROWS_WITH(model.record_step(rec, images, voxels, {1, 0}), Catch::Contains("first view is its base"));
 }

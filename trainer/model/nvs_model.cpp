@@ -12,7 +12,6 @@ namespace {
 Shape volume_of(int64_t n, int dim) { return {n, 1, dim, dim, dim}; }
 
 int checked_batch(const ModelConfig& c, int batch) {
-  if (c.mode != Mode::Nvs) throw Error("NvsModel: builds the 3d-nvs mode; the pix2vox mode's training step (random pairs, equal weights) is not built yet");
   if (batch < 1 || c.views < 2) throw Error("NvsModel: a batch of at least 1 and at least 2 views expected");
   if (c.voxel_dim != 32 || c.decoder.channels.size() != 4)
     throw Error("NvsModel: the decoder's four up-samplings and the refiner make 32^3 volumes, not " + std::to_string(c.voxel_dim) + "^3");
@@ -22,31 +21,38 @@ int checked_batch(const ModelConfig& c, int batch) {
 }  // namespace
 
 NvsModel::NvsModel(Context& ctx, const ModelConfig& c, int batch)
-    : B_(checked_batch(c, batch)),
-      V_(c.views),
+    : mode_(c.mode),
+      B_(checked_batch(c, batch)),
+      V_(c.mode == Mode::Nvs ? c.views : 2),
       dim_(c.voxel_dim),
       S_(int64_t(c.voxel_dim) * c.voxel_dim * c.voxel_dim),
       encoder_(ctx, {int64_t(B_) * V_, 3, c.image_size, c.image_size}, c.trunk),
-      head_(ctx, {B_, encoder_.output_shape()[1], 8, 8}, c.nvs_head.channels, c.nvs_head.fc_hidden, V_),
       decoder_(ctx, encoder_.output_shape(), c.decoder.channels),
       scores_(ctx, decoder_.output_shape()),
       fusion_(ctx, B_, V_, {1, c.voxel_dim, c.voxel_dim, c.voxel_dim}),
       refiner_(ctx, volume_of(int64_t(B_) * V_, c.voxel_dim), c.refiner.channels, c.refiner.fc_hidden),
       loss_fn_(ctx, B_, V_, S_) {
   build_score_net(scores_, c.fusion.channels);
+  if (mode_ == Mode::Nvs)
+    head_ = std::make_unique<NvsHead>(ctx, Shape{B_, encoder_.output_shape()[1], 8, 8}, c.nvs_head.channels, c.nvs_head.fc_hidden, V_);
   base_features_ = Tensor::empty(ctx, {B_, encoder_.output_shape()[1], 8, 8});
   p_ = Tensor::empty(ctx, {B_, V_});
+  if (mode_ == Mode::Pix2Vox) {  // all the weight on the pair (view 0, view 1); pair (0, 0) is not trained
+    std::vector<float> one_hot(size_t(B_) * 2, 0.0f);
+    for (int b = 0; b < B_; ++b) one_hot[size_t(b) * 2 + 1] = 1.0f;
+    p_.upload(one_hot);
+  }
   dlogits_ = Tensor::empty(ctx, {B_, V_});
   dp_ = Tensor::empty(ctx, {B_, V_});
   dv_ = Tensor::empty(ctx, {B_, V_, S_});
   loss_ = Tensor::empty(ctx, {1});
   encoder_.collect("encoder.", params_, buffers_);
-  head_.collect("nvs_net.", params_, buffers_);
+  if (head_) head_->collect("nvs_net.", params_, buffers_);
   decoder_.collect("decoder.", params_, buffers_);
   scores_.collect("merger.", params_, buffers_);
   refiner_.collect("refiner.", params_, buffers_);
   encoder_.collect_counters("encoder.", counters_);
-  head_.collect_counters("nvs_net.", counters_);
+  if (head_) head_->collect_counters("nvs_net.", counters_);
   decoder_.collect_counters("decoder.", counters_);
   scores_.collect_counters("merger.", counters_);
   refiner_.collect_counters("refiner.", counters_);
@@ -56,7 +62,7 @@ const Tensor& NvsModel::reconstructions() const { return refiner_.output(); }
 
 void NvsModel::set_training(bool on) {
   encoder_.set_training(on);
-  head_.set_training(on);
+  if (head_) head_->set_training(on);
   decoder_.set_training(on);
   scores_.set_training(on);
   refiner_.set_training(on);
@@ -69,19 +75,24 @@ void NvsModel::record_step(Recorder& rec, const Tensor& images, const Tensor& vo
     throw Error("training step: images " + shape_string(images.shape()) + ", expected " + shape_string({B_, V_, 3, in[2], in[3]}));
   if (voxels.shape() != Shape{B_, S_}) throw Error("training step: voxels " + shape_string(voxels.shape()) + ", expected " + shape_string({B_, S_}));
   if (base.size() != size_t(B_)) throw Error("training step: " + std::to_string(base.size()) + " base views for a batch of " + std::to_string(B_));
+  if (mode_ == Mode::Pix2Vox)
+    for (int v : base)
+      if (v != 0) throw Error("training step (pix2vox): each pair's first view is its base (0), not " + std::to_string(v));
   zero_grads(rec, params_);
 
   // Forward.
   const Tensor& features = encoder_.forward(rec, images.reshape(in));
-  for (int b = 0; b < B_; ++b) {
-    const int64_t row = int64_t(b) * V_ + base[size_t(b)];
-    kernels::copy(rec, features.slice(row, row + 1), base_features_.slice(b, b + 1));
+  if (head_) {
+    for (int b = 0; b < B_; ++b) {
+      const int64_t row = int64_t(b) * V_ + base[size_t(b)];
+      kernels::copy(rec, features.slice(row, row + 1), base_features_.slice(b, b + 1));
+    }
+    kernels::softmax_forward(rec, head_->forward(rec, base_features_), p_, 1);
   }
-  kernels::softmax_forward(rec, head_.forward(rec, base_features_), p_, 1);
   const Tensor& raw = decoder_.forward(rec, features);
   const Tensor& fused = fusion_.forward(rec, scores_.forward(rec, raw), decoder_.coarse(), base);
   const Tensor& v = refiner_.forward(rec, fused);
-  loss_fn_.forward_backward(rec, v.reshape({B_, V_, S_}), p_, voxels, loss_, dv_, dp_);
+  loss_fn_.forward_backward(rec, v.reshape({B_, V_, S_}), p_, voxels, loss_, dv_, head_ ? dp_ : Tensor());
 
   // Backward.
   fusion_.backward(rec, refiner_.backward(rec, dv_.reshape(volume_of(N, dim_))));
@@ -92,11 +103,13 @@ void NvsModel::record_step(Recorder& rec, const Tensor& images, const Tensor& vo
   const Tensor g_coarse = fusion_.grad_coarse().reshape({N, S_});
   for (int64_t n = 0; n < N; ++n) kernels::axpy(rec, 1.0f, g_coarse.slice(n, n + 1), g_rows.slice(n * C + C - 1, n * C + C));
   const Tensor& g_features = decoder_.backward(rec, g_raw);
-  kernels::softmax_backward(rec, p_, dp_, dlogits_, 1);
-  const Tensor& g_base = head_.backward(rec, dlogits_);
-  for (int b = 0; b < B_; ++b) {
-    const int64_t row = int64_t(b) * V_ + base[size_t(b)];
-    kernels::axpy(rec, 1.0f, g_base.slice(b, b + 1), g_features.slice(row, row + 1));
+  if (head_) {
+    kernels::softmax_backward(rec, p_, dp_, dlogits_, 1);
+    const Tensor& g_base = head_->backward(rec, dlogits_);
+    for (int b = 0; b < B_; ++b) {
+      const int64_t row = int64_t(b) * V_ + base[size_t(b)];
+      kernels::axpy(rec, 1.0f, g_base.slice(b, b + 1), g_features.slice(row, row + 1));
+    }
   }
   encoder_.backward(rec, g_features);
 }

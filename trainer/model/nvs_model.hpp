@@ -11,6 +11,11 @@
 // and the backward of all of it, the trunk's gradient from both its uses (the reconstruction
 // of every view, and NVS-Net on the base view) added up. state_dict prefixes: encoder.,
 // nvs_net., decoder., merger., refiner.
+//
+// The pix2vox mode is the same reconstructor without NVS-Net, trained on view pairs with equal
+// weights: each sample is two views (the caller draws them), base 0, p fixed at all of the
+// weight on the pair (0, 1), so the loss is the mean BCE of that pair's reconstruction (the pair
+// (0, 0) still runs, and joins the batch statistics of the refiner's batch norms).
 #include <memory>
 #include <vector>
 
@@ -32,10 +37,11 @@ class NvsModel {
   int batch() const { return B_; }
   int views() const { return V_; }
   // Records one training step's forward and backward (gradients zeroed first; the optimizer is
-  // the caller's): images B x V x 3 x H x W, voxels B x D^3 (0 or 1), base[b] in [0, V).
+  // the caller's): images B x V x 3 x H x W (V = 2 in pix2vox mode), voxels B x D^3 (0 or 1),
+  // base[b] in [0, V) (0 in pix2vox mode).
   void record_step(Recorder& rec, const Tensor& images, const Tensor& voxels, const std::vector<int>& base);
   const Tensor& loss() const { return loss_; }            // 1 value, after the step ran
-  const Tensor& probabilities() const { return p_; }      // B x V
+  const Tensor& probabilities() const { return p_; }      // B x V (fixed in pix2vox mode)
   const Tensor& reconstructions() const;                  // (B V) x 1 x D^3, pair b V + i
 
   const std::vector<Parameter*>& parameters() const { return params_; }
@@ -44,10 +50,11 @@ class NvsModel {
   void set_training(bool on);
 
  private:
+  Mode mode_;
   int B_, V_, dim_;
   int64_t S_;
   Encoder encoder_;
-  NvsHead head_;
+  std::unique_ptr<NvsHead> head_;  // NVS-Net; none in pix2vox mode
   Decoder decoder_;
   Sequential scores_;
   PairFusion fusion_;
