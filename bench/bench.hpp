@@ -60,5 +60,6 @@ class Suite {
 void engine_benchmarks(Suite& s);
 void kernel_benchmarks(Suite& s);
 void data_benchmarks(Suite& s);
+void train_benchmarks(Suite& s);
 
 }  // namespace nvs::bench
