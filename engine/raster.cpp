@@ -1,5 +1,6 @@
 #include "raster.hpp"
 
+#include <algorithm>
 #include <cstring>
 
 #include "context.hpp"
@@ -32,6 +33,20 @@ static VkShaderModule module(VkDevice dev, std::span<const uint32_t> spirv) {
   return m;
 }
 
+// An optimal-tiling image and a buffer must not share a bufferImageGranularity page of one
+// allocation: images get whole pages of their own (the allocator serves buffers from the same
+// blocks).
+static VkMemoryRequirements image_requirements(VkPhysicalDevice pd, VkDevice dev, VkImage image) {
+  VkMemoryRequirements req;
+  vkGetImageMemoryRequirements(dev, image, &req);
+  VkPhysicalDeviceProperties props;
+  vkGetPhysicalDeviceProperties(pd, &props);
+  const VkDeviceSize page = std::max<VkDeviceSize>(props.limits.bufferImageGranularity, 1);
+  req.alignment = std::max(req.alignment, page);
+  req.size = (req.size + page - 1) / page * page;
+  return req;
+}
+
 static void image_barrier(VkCommandBuffer cb, VkImage image, VkImageLayout from, VkImageLayout to, VkAccessFlags src_access,
                           VkAccessFlags dst_access, VkPipelineStageFlags src_stage, VkPipelineStageFlags dst_stage) {
   VkImageMemoryBarrier b{VK_STRUCTURE_TYPE_IMAGE_MEMORY_BARRIER};
@@ -57,8 +72,7 @@ Raster::Target Raster::make_target(VkFormat format, VkSampleCountFlagBits sample
   ci.usage = usage;
   ci.initialLayout = VK_IMAGE_LAYOUT_UNDEFINED;
   NVS_VK(vkCreateImage(dev_, &ci, nullptr, &t.image));
-  VkMemoryRequirements req;
-  vkGetImageMemoryRequirements(dev_, t.image, &req);
+  const VkMemoryRequirements req = image_requirements(ctx_.physical_device(), dev_, t.image);
   try {
     t.alloc = ctx_.allocator().allocate(req, MemoryKind::Device);
     NVS_VK(vkBindImageMemory(dev_, t.image, t.alloc.memory, t.alloc.offset));
@@ -343,8 +357,7 @@ std::shared_ptr<RasterTexture> Raster::texture(uint32_t w, uint32_t h, std::span
   ci.tiling = VK_IMAGE_TILING_OPTIMAL;
   ci.usage = VK_IMAGE_USAGE_SAMPLED_BIT | VK_IMAGE_USAGE_TRANSFER_DST_BIT;
   NVS_VK(vkCreateImage(dev_, &ci, nullptr, &t->image_));
-  VkMemoryRequirements req;
-  vkGetImageMemoryRequirements(dev_, t->image_, &req);
+  const VkMemoryRequirements req = image_requirements(ctx_.physical_device(), dev_, t->image_);
   t->alloc_ = ctx_.allocator().allocate(req, MemoryKind::Device);
   NVS_VK(vkBindImageMemory(dev_, t->image_, t->alloc_.memory, t->alloc_.offset));
   VkImageViewCreateInfo vi{VK_STRUCTURE_TYPE_IMAGE_VIEW_CREATE_INFO};
