@@ -33,6 +33,22 @@ static VkShaderModule module(VkDevice dev, std::span<const uint32_t> spirv) {
   return m;
 }
 
+// A 2-D optimal-tiling image of one mip level and layer (targets and textures).
+static VkImage create_image(VkDevice dev, VkFormat format, uint32_t w, uint32_t h, VkSampleCountFlagBits samples, VkImageUsageFlags usage) {
+  VkImageCreateInfo ci{VK_STRUCTURE_TYPE_IMAGE_CREATE_INFO};
+  ci.imageType = VK_IMAGE_TYPE_2D;
+  ci.format = format;
+  ci.extent = {w, h, 1};
+  ci.mipLevels = ci.arrayLayers = 1;
+  ci.samples = samples;
+  ci.tiling = VK_IMAGE_TILING_OPTIMAL;
+  ci.usage = usage;
+  ci.initialLayout = VK_IMAGE_LAYOUT_UNDEFINED;
+  VkImage image;
+  NVS_VK(vkCreateImage(dev, &ci, nullptr, &image));
+  return image;
+}
+
 // An optimal-tiling image and a buffer must not share a bufferImageGranularity page of one
 // allocation: images get whole pages of their own (the allocator serves buffers from the same
 // blocks).
@@ -62,16 +78,7 @@ static void image_barrier(VkCommandBuffer cb, VkImage image, VkImageLayout from,
 
 Raster::Target Raster::make_target(VkFormat format, VkSampleCountFlagBits samples, VkImageUsageFlags usage, VkImageAspectFlags aspect) {
   Target t;
-  VkImageCreateInfo ci{VK_STRUCTURE_TYPE_IMAGE_CREATE_INFO};
-  ci.imageType = VK_IMAGE_TYPE_2D;
-  ci.format = format;
-  ci.extent = {width_, height_, 1};
-  ci.mipLevels = ci.arrayLayers = 1;
-  ci.samples = samples;
-  ci.tiling = VK_IMAGE_TILING_OPTIMAL;
-  ci.usage = usage;
-  ci.initialLayout = VK_IMAGE_LAYOUT_UNDEFINED;
-  NVS_VK(vkCreateImage(dev_, &ci, nullptr, &t.image));
+  t.image = create_image(dev_, format, width_, height_, samples, usage);
   const VkMemoryRequirements req = image_requirements(ctx_.physical_device(), dev_, t.image);
   try {
     t.alloc = ctx_.allocator().allocate(req, MemoryKind::Device);
@@ -348,22 +355,15 @@ std::shared_ptr<RasterTexture> Raster::texture(uint32_t w, uint32_t h, std::span
   std::shared_ptr<RasterTexture> t(new RasterTexture);
   t->dev_ = dev_;
   t->ctx_ = &ctx_;
-  VkImageCreateInfo ci{VK_STRUCTURE_TYPE_IMAGE_CREATE_INFO};
-  ci.imageType = VK_IMAGE_TYPE_2D;
-  ci.format = VK_FORMAT_R8G8B8A8_UNORM;
-  ci.extent = {w, h, 1};
-  ci.mipLevels = ci.arrayLayers = 1;
-  ci.samples = VK_SAMPLE_COUNT_1_BIT;
-  ci.tiling = VK_IMAGE_TILING_OPTIMAL;
-  ci.usage = VK_IMAGE_USAGE_SAMPLED_BIT | VK_IMAGE_USAGE_TRANSFER_DST_BIT;
-  NVS_VK(vkCreateImage(dev_, &ci, nullptr, &t->image_));
+  t->image_ = create_image(dev_, VK_FORMAT_R8G8B8A8_UNORM, w, h, VK_SAMPLE_COUNT_1_BIT,
+                          VK_IMAGE_USAGE_SAMPLED_BIT | VK_IMAGE_USAGE_TRANSFER_DST_BIT);
   const VkMemoryRequirements req = image_requirements(ctx_.physical_device(), dev_, t->image_);
   t->alloc_ = ctx_.allocator().allocate(req, MemoryKind::Device);
   NVS_VK(vkBindImageMemory(dev_, t->image_, t->alloc_.memory, t->alloc_.offset));
   VkImageViewCreateInfo vi{VK_STRUCTURE_TYPE_IMAGE_VIEW_CREATE_INFO};
   vi.image = t->image_;
   vi.viewType = VK_IMAGE_VIEW_TYPE_2D;
-  vi.format = ci.format;
+  vi.format = VK_FORMAT_R8G8B8A8_UNORM;
   vi.subresourceRange = {VK_IMAGE_ASPECT_COLOR_BIT, 0, 1, 0, 1};
   NVS_VK(vkCreateImageView(dev_, &vi, nullptr, &t->view_));
 

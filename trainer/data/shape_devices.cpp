@@ -15,8 +15,6 @@ using glm::vec2;
 using glm::vec3;
 using namespace parts;
 
-constexpr float kPi = 3.14159265f;
-
 glm::mat4 place(vec3 origin, float tilt_back = 0) {  // a frame at `origin`, its +y leaning back (towards -z)
   return glm::rotate(glm::translate(glm::mat4(1.0f), origin), -tilt_back, vec3(1, 0, 0));
 }

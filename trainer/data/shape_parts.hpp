@@ -13,6 +13,8 @@
 
 namespace nvs::data::parts {
 
+inline constexpr float kPi = 3.14159265f;  // for the generators' angles
+
 // A polygon (simple, no three consecutive points on a line, either winding) in the xy plane,
 // extruded along z from z0 to z1: flat faces, caps triangulated by ear clipping.
 Mesh prism(const std::vector<glm::vec2>& outline, float z0, float z1);

@@ -16,8 +16,6 @@ using glm::vec2;
 using glm::vec3;
 using namespace parts;
 
-constexpr float kPi = 3.14159265f;
-
 glm::mat4 mirror_x() { return glm::scale(glm::mat4(1.0f), {-1, 1, 1}); }
 
 // A wing (or fin) lofted from the root section to the tip: airfoil-like sections in the plane of

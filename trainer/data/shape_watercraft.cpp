@@ -16,8 +16,6 @@ using glm::vec2;
 using glm::vec3;
 using namespace parts;
 
-constexpr float kPi = 3.14159265f;
-
 }  // namespace
 
 void build_watercraft(ShapeBuilder& b) {
