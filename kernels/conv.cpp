@@ -34,14 +34,25 @@ std::string ConvSpec::describe() const {
 
 namespace {
 
-// The texel variant's block: WY x WX invocations of TM rows x TN columns each.
-struct Texel {
-  static constexpr uint32_t WY = 4, TM = 32, TN = 16;
-  // Columns per workgroup: 128, or 32 when N is at most 32 (a linear layer's batch, say), so
-  // a narrow product does not leave three quarters of every block idle. (A second width, not
-  // one per N: each is another 15-45 s llvmpipe compile.)
-  static uint32_t columns(int64_t N) { return N <= 32 ? 2 * TN : 8 * TN; }
+// The texel variant's block: WY x WX invocations of TM rows x 4 TG columns each. 32 x 16 is
+// the fastest block on products with many rows (bench/RESULTS.md); a product with few (a
+// convolution to 1-16 channels: the decoder's last layers, the fusion's score net, the
+// refiner's narrow layers) takes the smallest TM of 4, 8, 16 that covers M and wider rows of
+// columns instead, so the block is not mostly padding. (Few sizes, not one per M: each is
+// another llvmpipe compile, 5-45 s.)
+struct TexelBlock {
+  uint32_t wx, wy, tm, tg;
+  uint32_t rows() const { return wy * tm; }
+  uint32_t columns() const { return wx * 4 * tg; }
 };
+TexelBlock texel_block(int64_t M, int64_t N) {
+  // 32 columns a workgroup when N is at most 32 (a linear layer's batch, say).
+  if (M > 16) return {N <= 32 ? 2u : 8u, 4, 32, 4};
+  const uint32_t tm = M <= 4 ? 4 : M <= 8 ? 8 : 16;
+  return {N <= 64 ? 2u : 8u, 1, tm, 8};
+}
+// The tiled variant's block (GPUs): 16 x 16 invocations over 64 x 64 outputs, K steps of 16.
+constexpr uint32_t kTiledLocal = 16, kTiledBlock = 64, kTiledK = 16;
 
 using Axes = std::array<int64_t, 3>;  // z, y, x
 int64_t prod(const Axes& a) { return a[0] * a[1] * a[2]; }
@@ -54,11 +65,11 @@ struct Geometry {
   Axes in, out, k, s, p, d;
 };
 
-struct RegridPush {
+struct RegridPush {  // shaders/regrid.comp
   int32_t len, cs, channels, batch;
   int32_t s[3], g[3], pad[3], extent[3];
-  int32_t src_b, src_c, src_z, src_y, src_x;
   int32_t src_off, dst_off;
+  FastDivisor div_cs, div_gx, div_gy, div_gz, div_batch;
 };
 struct ConvPush {  // shaders/gemm_push.glsl with IMPLICIT
   int32_t M, N, K, lda, ldb, ldc;
@@ -129,6 +140,8 @@ struct Conv::Impl {
   void regrid(Recorder& rec, const Layout& l, const Tensor& src, const Tensor& dst) const;
   void run(Recorder& rec, const Pass& pass, const Tensor& w, const Tensor& b_operand, const Tensor& c, const Tensor& bias,
            float beta) const;
+  void core(Recorder& rec, const std::string& stem, const Pass& pass, uint32_t ta, uint32_t grid, uint32_t bias,
+            std::initializer_list<Arg> args, const ConvPush& push) const;
   void eq_forward(Recorder& rec, const Tensor& x, const Tensor& w, const Tensor& bias, const Tensor& y) const;
   void eq_backward(Recorder& rec, const Tensor& gy, const Tensor& w, const Tensor& bias, const Tensor& gx) const;
   void eq_weight(Recorder& rec, const Tensor& x, const Tensor& gy, const Tensor& gw, bool accumulate) const;
@@ -232,7 +245,8 @@ void Conv::Impl::plan() {
   wgt.M = G.cout, wgt.N = G.cin * taps, wgt.K = G.batch * X.g3(), wgt.lda = D.cs;
   wgt.trans_b = true, wgt.grid = false;
   // Split K over workgroups when the output alone would leave the device idle.
-  const int64_t bm = texel() ? Texel::WY * Texel::TM : 64, bn = texel() ? Texel::columns(wgt.N) : 64;
+  const int64_t bm = texel() ? texel_block(wgt.M, wgt.N).rows() : kTiledBlock;
+  const int64_t bn = texel() ? texel_block(wgt.M, wgt.N).columns() : kTiledBlock;
   const int64_t groups = ((wgt.M + bm - 1) / bm) * ((wgt.N + bn - 1) / bn);
   const int64_t want = ctx.profile().type == DeviceType::Cpu ? 16 : 256;
   wgt.split = std::clamp<int64_t>((want + groups - 1) / groups, 1, std::max<int64_t>(1, wgt.K / 512));
@@ -281,9 +295,8 @@ void Conv::Impl::regrid(Recorder& rec, const Layout& l, const Tensor& src, const
   p.len = int32_t(l.len), p.cs = int32_t(l.cs), p.channels = int32_t(l.channels), p.batch = int32_t(l.batch);
   for (int a = 0; a < 3; ++a)
     p.s[a] = int32_t(l.s[a]), p.g[a] = int32_t(l.g[a]), p.pad[a] = int32_t(l.pad[a]), p.extent[a] = int32_t(l.extent[a]);
-  const int64_t sp = prod(l.extent);
-  p.src_c = int32_t(sp), p.src_b = int32_t(l.channels * sp);
-  p.src_z = int32_t(l.extent[1] * l.extent[2]), p.src_y = int32_t(l.extent[2]), p.src_x = 1;
+  p.div_cs = fast_divisor(uint32_t(l.cs)), p.div_gx = fast_divisor(uint32_t(l.g[2]));
+  p.div_gy = fast_divisor(uint32_t(l.g[1])), p.div_gz = fast_divisor(uint32_t(l.g[0])), p.div_batch = fast_divisor(uint32_t(l.batch));
   p.src_off = int32_t(s.offset), p.dst_off = int32_t(d.offset);
   constexpr uint32_t kLocal = 256;
   auto grid = grid_1d(ctx, uint64_t(l.len + (l.shift4 ? 3 : 0)), kLocal);
@@ -322,23 +335,32 @@ void Conv::Impl::run(Recorder& rec, const Pass& pass, const Tensor& w, const Ten
   ConvPush p = pass.push;
   p.beta = split ? 0.0f : beta;
   p.a_off = int32_t(ga.offset), p.b_off = int32_t(gb.offset), p.c_off = int32_t(gc.offset), p.bias_off = int32_t(gbias.offset);
-  const uint32_t grid_u = pass.grid ? 1 : 0, bias_u = bias.defined() ? 1 : 0, tb = pass.trans_b ? 1 : 0;
+  const uint32_t grid_u = pass.grid ? 1 : 0, bias_u = bias.defined() ? 1 : 0;
   const uint32_t ta = pass.a_source == Pass::ASource::WeightTransposed ? 1 : 0;
-  const std::vector<BindingKind> kinds{ab, ab, BindingKind::Storage, BindingKind::Storage, BindingKind::Storage};
-  const std::string name = std::string(pass.trans_b ? "conv_weight" : "conv") + (tx ? "_texel" : "_tiled");
-  if (tx) {
-    const uint32_t cols = Texel::columns(pass.N), rows = Texel::WY * Texel::TM;
-    auto& pl = pipeline(ctx, "conv_texel", name, kinds,
-                        {cols / Texel::TN, Texel::WY, ta, tb, Texel::TM, Texel::TN / 4, 0, grid_u, bias_u}, sizeof p);
-    rec.dispatch(pl, {ga.arg, gb.arg, gc.arg, gt.arg, gbias.arg}, p, uint32_t((pass.N + cols - 1) / cols),
-                 uint32_t((pass.M + rows - 1) / rows), uint32_t(pass.split));
-  } else {
-    constexpr uint32_t WX = 16, WY = 16, BM = 64, BN = 64, BK = 16;
-    auto& pl = pipeline(ctx, "conv_tiled", name, kinds, {WX, WY, ta, tb, BM, BN, BK, grid_u, bias_u}, sizeof p);
-    rec.dispatch(pl, {ga.arg, gb.arg, gc.arg, gt.arg, gbias.arg}, p, uint32_t((pass.N + BN - 1) / BN),
-                 uint32_t((pass.M + BM - 1) / BM), uint32_t(pass.split));
-  }
+  core(rec, "conv", pass, ta, grid_u, bias_u, {ga.arg, gb.arg, gc.arg, gt.arg, gbias.arg}, p);
   if (split) sum_rows(rec, scratch_partial, c, pass.split, beta);
+}
+
+// The implicit-GEMM dispatch of one pass, in the variant and block this device and its M, N
+// take; `stem` + "_texel" / "_tiled" names it in profiles.
+void Conv::Impl::core(Recorder& rec, const std::string& stem, const Pass& pass, uint32_t ta, uint32_t grid, uint32_t bias,
+                      std::initializer_list<Arg> args, const ConvPush& push) const {
+  const uint32_t tb = pass.trans_b ? 1 : 0;
+  const std::vector<BindingKind> kinds{texel() ? BindingKind::Texel : BindingKind::Storage,
+                                       texel() ? BindingKind::Texel : BindingKind::Storage, BindingKind::Storage,
+                                       BindingKind::Storage, BindingKind::Storage};
+  std::vector<uint32_t> spec;
+  uint32_t rows, cols;
+  if (texel()) {
+    const TexelBlock t = texel_block(pass.M, pass.N);
+    spec = {t.wx, t.wy, ta, tb, t.tm, t.tg, 0, grid, bias}, rows = t.rows(), cols = t.columns();
+  } else {
+    spec = {kTiledLocal, kTiledLocal, ta, tb, kTiledBlock, kTiledBlock, kTiledK, grid, bias}, rows = cols = kTiledBlock;
+  }
+  const std::string shader = texel() ? "conv_texel" : "conv_tiled";
+  auto& pl = pipeline(ctx, shader, stem + (texel() ? "_texel" : "_tiled"), kinds, spec, sizeof push);
+  rec.dispatch(pl, std::span<const Arg>(args.begin(), args.size()), &push, sizeof push,
+               uint32_t((pass.N + cols - 1) / cols), uint32_t((pass.M + rows - 1) / rows), uint32_t(pass.split));
 }
 
 void Conv::Impl::eq_forward(Recorder& rec, const Tensor& x, const Tensor& w, const Tensor& bias, const Tensor& y) const {
@@ -371,20 +393,7 @@ void Conv::Impl::eq_weight(Recorder& rec, const Tensor& x, const Tensor& gy, con
   ConvPush p = wgt.push;
   p.beta = split ? 0.0f : (accumulate ? 1.0f : 0.0f);
   p.a_off = int32_t(ga.offset), p.b_off = int32_t(gb.offset), p.c_off = int32_t(gc.offset), p.bias_off = 0;
-  const std::vector<BindingKind> kinds{ab, ab, BindingKind::Storage, BindingKind::Storage, BindingKind::Storage};
-  const std::string name = tx ? "conv_weight_texel" : "conv_weight_tiled";
-  if (tx) {
-    const uint32_t cols = Texel::columns(wgt.N), rows = Texel::WY * Texel::TM;
-    auto& pl = pipeline(ctx, "conv_texel", name, kinds, {cols / Texel::TN, Texel::WY, 0, 1, Texel::TM, Texel::TN / 4, 0, 0, 0},
-                        sizeof p);
-    rec.dispatch(pl, {ga.arg, gb.arg, gc.arg, gt.arg, gt.arg}, p, uint32_t((wgt.N + cols - 1) / cols),
-                 uint32_t((wgt.M + rows - 1) / rows), uint32_t(wgt.split));
-  } else {
-    constexpr uint32_t WX = 16, WY = 16, BM = 64, BN = 64, BK = 16;
-    auto& pl = pipeline(ctx, "conv_tiled", name, kinds, {WX, WY, 0, 1, BM, BN, BK, 0, 0}, sizeof p);
-    rec.dispatch(pl, {ga.arg, gb.arg, gc.arg, gt.arg, gt.arg}, p, uint32_t((wgt.N + BN - 1) / BN), uint32_t((wgt.M + BM - 1) / BM),
-                 uint32_t(wgt.split));
-  }
+  core(rec, "conv_weight", wgt, 0, 0, 0, {ga.arg, gb.arg, gc.arg, gt.arg, gt.arg}, p);
   if (split) sum_rows(rec, scratch_partial, gw, wgt.split, accumulate ? 1.0f : 0.0f);
 }
 

@@ -24,23 +24,19 @@ Optimizer::Optimizer(Context& ctx, OptimizerConfig cfg, std::vector<std::pair<Te
   sumsq_ = Tensor::empty(ctx, {1});
   fill(rec, sumsq_, 0.0f);
   rec.run();
-  if (cfg.max_grad_norm > 0) {
-    int64_t biggest = int64_t(slots_.size());
-    for (auto& s : slots_) biggest = std::max(biggest, s.grad.numel());
-    sumsq_parts_ = Tensor::empty(ctx, {int64_t(slots_.size())});
-    scratch_ = Tensor::empty(ctx, {std::max<int64_t>(1, sum_scratch_size(biggest))});
-  }
+  int64_t biggest = int64_t(slots_.size());
+  for (auto& s : slots_) biggest = std::max(biggest, s.grad.numel());
+  sumsq_parts_ = Tensor::empty(ctx, {int64_t(slots_.size())});
+  scratch_ = Tensor::empty(ctx, {std::max<int64_t>(1, sum_scratch_size(biggest))});
 }
 
 void Optimizer::step(Recorder& rec, int64_t step) {
   if (step < 1) fail("optimizer", "steps count from 1");
   Context& ctx = rec.context();
-  if (cfg_.max_grad_norm > 0) {
-    // Sum of squares per buffer (fixed order), then over buffers.
-    for (size_t i = 0; i < slots_.size(); ++i)
-      sum_of_squares(rec, slots_[i].grad.reshape({-1}), sumsq_parts_.slice(int64_t(i), int64_t(i) + 1), scratch_);
-    sum(rec, sumsq_parts_, sumsq_, scratch_);
-  }
+  // Sum of squares per buffer (fixed order), then over buffers: for clipping, and grad_sumsq().
+  for (size_t i = 0; i < slots_.size(); ++i)
+    sum_of_squares(rec, slots_[i].grad.reshape({-1}), sumsq_parts_.slice(int64_t(i), int64_t(i) + 1), scratch_);
+  sum(rec, sumsq_parts_, sumsq_, scratch_);
   const bool adam = cfg_.kind == OptimizerConfig::Adam;
   const double bc1 = adam ? 1.0 - std::pow(double(cfg_.beta1), double(step)) : 1.0;
   const double bc2 = adam ? 1.0 - std::pow(double(cfg_.beta2), double(step)) : 1.0;

@@ -27,6 +27,9 @@ class Optimizer {
   Optimizer(Context& ctx, OptimizerConfig cfg, std::vector<std::pair<Tensor, Tensor>> params);
   // One step over all buffers; `step` counts from 1 (bias correction, SGD's first step).
   void step(Recorder& rec, int64_t step);
+  // The sum of squares of all gradients the last step saw (one value; its root is the global
+  // norm clipping compares): a trainer reads it to log the norm and to stop on a non-finite one.
+  const Tensor& grad_sumsq() const { return sumsq_; }
   const OptimizerConfig& config() const { return cfg_; }
   std::vector<ParamSlot>& slots() { return slots_; }
 

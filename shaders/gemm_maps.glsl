@@ -16,9 +16,10 @@ int k_begin() { return 0; }
 int k_end() { return p.K; }
 #endif
 
-// C[m][n] = alpha * v + beta * C[m][n] (+ bias[m]), for m < M and n < N. Needs C declared.
-void store_c(int m, int n, float v) {
-  int idx = p.c_off + m * p.ldc + n;
+// Where column n of C is stored: the offset of (0, n), rows a row_stride() apart; -1 when the
+// grid map drops the column. Computed once per column, not per element: the grid map's
+// divisions are lane-by-lane on CPU devices and made the stores the cost of short-K products.
+int column_offset(int n) {
 #ifdef IMPLICIT
   if (STORE_GRID) {
     const int b = n / p.g3;
@@ -27,12 +28,25 @@ void store_c(int m, int n, float v) {
     r -= z * p.g2;
     const int y = r / p.g1, x = r - y * p.g1;
     const int qz = z * p.mul_z + p.add_z, qy = y * p.mul_y + p.add_y, qx = x * p.mul_x + p.add_x;
-    if (qz < 0 || qy < 0 || qx < 0 || qz >= p.lim_z || qy >= p.lim_y || qx >= p.lim_x) return;
-    idx = p.c_off + m * p.om + b * p.ob + qz * p.oz + qy * p.oy + qx * p.ox;
-  } else {
-    idx += int(gl_WorkGroupID.z) * p.ob;
+    if (qz < 0 || qy < 0 || qx < 0 || qz >= p.lim_z || qy >= p.lim_y || qx >= p.lim_x) return -1;
+    return p.c_off + b * p.ob + qz * p.oz + qy * p.oy + qx * p.ox;
   }
+  return p.c_off + n + int(gl_WorkGroupID.z) * p.ob;
+#else
+  return p.c_off + n;
 #endif
+}
+int row_stride() {
+#ifdef IMPLICIT
+  if (STORE_GRID) return p.om;
+#endif
+  return p.ldc;
+}
+
+// C[m][n] = alpha * v + beta * C[m][n] (+ bias[m]) for the column at offset col >= 0 and row
+// m < M. Needs C declared.
+void store_c(int col, int m, float v) {
+  const int idx = col + m * row_stride();
   const float prior = p.beta == 0.0 ? 0.0 : p.beta * C[idx];
   float r = fma(p.alpha, v, prior);
 #ifdef IMPLICIT

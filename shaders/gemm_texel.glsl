@@ -101,12 +101,15 @@ void main() {
       acc[i][g] = fma(vec4(a[i][c]), b[c][g], acc[i][g]);
   }
 
+  int col[TG][4];
+  [[unroll]] for (int g = 0; g < TG; ++g)[[unroll]] for (int q = 0; q < 4; ++q) {
+    const int n = ncol[g] + q;
+    col[g][q] = n < p.N ? column_offset(n) : -1;
+  }
   [[unroll]] for (int i = 0; i < TM; ++i) {
     const int m = m0 + i;
     if (m >= p.M) break;
-    [[unroll]] for (int g = 0; g < TG; ++g)[[unroll]] for (int q = 0; q < 4; ++q) {
-      const int n = ncol[g] + q;
-      if (n < p.N) store_c(m, n, acc[i][g][q]);
-    }
+    [[unroll]] for (int g = 0; g < TG; ++g)[[unroll]] for (int q = 0; q < 4; ++q)
+      if (col[g][q] >= 0) store_c(col[g][q], m, acc[i][g][q]);
   }
 }

@@ -55,11 +55,14 @@ void main() {
     }
     barrier();
   }
+  int col[RN];
+  [[unroll]] for (int j = 0; j < RN; ++j) {
+    const int n = n0 + tx + j * WX;
+    col[j] = n < p.N ? column_offset(n) : -1;
+  }
   [[unroll]] for (int i = 0; i < RM; ++i) {
     const int m = m0 + ty + i * WY;
-    [[unroll]] for (int j = 0; j < RN; ++j) {
-      const int n = n0 + tx + j * WX;
-      if (m < p.M && n < p.N) store_c(m, n, acc[i][j]);
-    }
+    [[unroll]] for (int j = 0; j < RN; ++j)
+      if (m < p.M && col[j] >= 0) store_c(col[j], m, acc[i][j]);
   }
 }

@@ -1,12 +1,15 @@
 #version 450
 #extension GL_GOOGLE_include_directive : require
-// Lays an NCDHW tensor (any strides) out for the implicit GEMM of a convolution: zero-padded,
+// Lays a contiguous NCDHW tensor out for the implicit GEMM of a convolution: zero-padded,
 // split into stride phases, channel-major with the batch inside,
 //   dst[c][phase][b][gz][gy][gx] = src[b][c][s * g + phase - pad]  (per axis; 0 outside),
 // so that every tap of every output reads at one constant offset from the output's grid
 // index: no im2col matrix. Channel c starts at c * cs; flat index f runs over len floats.
 // SHIFT4 writes four copies, copy j holding the layout from element j on, so that the GEMM's
 // vec4 texel reads start at any element (copy j: texel t = elements 4t + j .. 4t + j + 3).
+// The index arithmetic is fast_div() by constants (CPU devices divide lane by lane; the
+// divisions were this kernel's cost); the stride-phase split divides only when a stride is
+// above 1. (One texel of each copy per invocation, as vec4 stores, measured no faster.)
 #include "common.glsl"
 layout(local_size_x_id = 0) in;
 layout(constant_id = 1) const bool SHIFT4 = false;
@@ -18,29 +21,26 @@ layout(push_constant) uniform Push {
   int gz, gy, gx;  // grid
   int pz, py, px;  // front padding
   int dz, dy, dx;  // source extent
-  int src_b, src_c, src_z, src_y, src_x;  // source strides
   int src_off, dst_off;
+  uvec2 div_cs, div_gx, div_gy, div_gz, div_batch;  // fast_div() by cs, gx, gy, gz, batch
 } p;
 
 float value(int f) {
   if (f >= p.len) return 0.0;
-  const int c = f / p.cs;
-  int r = f - c * p.cs;
-  const int g3 = p.gz * p.gy * p.gx, bg = p.batch * g3;
-  if (c >= p.channels || r >= p.sz * p.sy * p.sx * bg) return 0.0;
-  const int ph = r / bg;
-  r -= ph * bg;
-  const int b = r / g3;
-  r -= b * g3;
-  const int z = r / (p.gy * p.gx);
-  r -= z * p.gy * p.gx;
-  const int y = r / p.gx, x = r - y * p.gx;
-  const int phz = ph / (p.sy * p.sx), phy = (ph / p.sx) % p.sy, phx = ph % p.sx;
-  const int iz = p.sz * z + phz - p.pz, iy = p.sy * y + phy - p.py, ix = p.sx * x + phx - p.px;
+  const uint c = fast_div(uint(f), p.div_cs);
+  const uint r = uint(f) - c * uint(p.cs);
+  const uint row = fast_div(r, p.div_gx), x = r - row * uint(p.gx);
+  const uint zy = fast_div(row, p.div_gy), y = row - zy * uint(p.gy);
+  const uint pb = fast_div(zy, p.div_gz), z = zy - pb * uint(p.gz);
+  const uint ph = fast_div(pb, p.div_batch), b = pb - ph * uint(p.batch);
+  const int phases = p.sz * p.sy * p.sx;
+  if (int(c) >= p.channels || int(ph) >= phases) return 0.0;
+  int phz = 0, phy = 0, phx = 0;
+  if (phases > 1) phz = int(ph) / (p.sy * p.sx), phy = (int(ph) / p.sx) % p.sy, phx = int(ph) % p.sx;
+  const int iz = p.sz * int(z) + phz - p.pz, iy = p.sy * int(y) + phy - p.py, ix = p.sx * int(x) + phx - p.px;
   if (iz < 0 || iy < 0 || ix < 0 || iz >= p.dz || iy >= p.dy || ix >= p.dx) return 0.0;
-  return src[p.src_off + b * p.src_b + c * p.src_c + iz * p.src_z + iy * p.src_y + ix * p.src_x];
+  return src[p.src_off + ((int(b) * p.channels + int(c)) * p.dz + iz) * p.dy * p.dx + iy * p.dx + ix];
 }
-
 void main() {
   const int f = int(flat_index());
   if (!SHIFT4) {

@@ -98,7 +98,7 @@ TEST_CASE("the paper preset is DESIGN.md's model", "[config]") {
   CHECK(f.forward() == Approx(354e9).epsilon(0.01));
 }
 
-TEST_CASE("the small preset keeps the structure at about 19 GFLOP a training step", "[config]") {
+TEST_CASE("the small preset keeps the structure at about 11 GFLOP a training step", "[config]") {
   const ModelConfig small = preset("small"), paper = preset("paper");
   CHECK(small.image_size == 64);
   CHECK(trunk_sizes(small) == std::vector<int>{64, 32, 16, 16, 16, 8});
@@ -109,8 +109,8 @@ TEST_CASE("the small preset keeps the structure at about 19 GFLOP a training ste
   CHECK(small.fusion.channels.back() == 1);
   CHECK(small.refiner.channels.size() == paper.refiner.channels.size());
   const double step = 3 * estimate_flops(small).forward();
-  CHECK(step > 15e9);
-  CHECK(step < 20e9);
+  CHECK(step > 10e9);
+  CHECK(step < 12e9);
 
   // pix2vox: the same reconstructor, trained on pairs; it spends no FLOPs on NVS-Net.
   ModelConfig p2v = preset("pix2vox");

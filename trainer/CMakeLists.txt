@@ -1,5 +1,6 @@
 # 3D-NVS: data, and the command line (and, as they land, model, train and eval).
 add_subdirectory(data)
 add_subdirectory(model)
-add_executable(nvs main.cpp commands/devices.cpp commands/selftest.cpp commands/data.cpp)
-target_link_libraries(nvs PRIVATE nvs_data nvs_kernels CLI11::CLI11 nlohmann_json::nlohmann_json nvs_warnings)
+add_subdirectory(train)
+add_executable(nvs main.cpp commands/devices.cpp commands/selftest.cpp commands/data.cpp commands/train.cpp)
+target_link_libraries(nvs PRIVATE nvs_train nvs_data nvs_kernels CLI11::CLI11 nlohmann_json::nlohmann_json nvs_warnings)

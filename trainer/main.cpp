@@ -14,6 +14,7 @@ int main(int argc, char** argv) {
   nvs::cli::add_devices(app, common);
   nvs::cli::add_selftest(app, common);
   nvs::cli::add_data(app, common);
+  nvs::cli::add_train(app, common);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -14,5 +14,6 @@ struct Common {
 void add_devices(CLI::App& app, Common& common);
 void add_selftest(CLI::App& app, Common& common);
 void add_data(CLI::App& app, Common& common);  // data make, render, voxelize
+void add_train(CLI::App& app, Common& common);
 
 }  // namespace nvs::cli

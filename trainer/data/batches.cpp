@@ -252,7 +252,7 @@ BatchLoader::~BatchLoader() { state_->stop_workers(); }
 
 size_t BatchLoader::batches_per_epoch() const { return state_->batches; }
 
-void BatchLoader::start_epoch(uint64_t epoch) {
+void BatchLoader::start_epoch(uint64_t epoch, size_t first) {
   State& s = *state_;
   std::unique_lock lock(s.mutex);
   s.accepting = false;  // workers finish the object in hand and take no more of the old epoch
@@ -260,7 +260,7 @@ void BatchLoader::start_epoch(uint64_t epoch) {
   s.window.clear();
   s.epoch = epoch;
   s.order = epoch_order(s.objects.size(), s.options.shuffle, s.options.seed, epoch);
-  s.next_batch = s.next_slot = 0;
+  s.next_batch = s.next_slot = std::min(first, s.batches);
   s.started = s.accepting = true;
   s.open_slots();
   s.work.notify_all();

@@ -54,8 +54,9 @@ class BatchLoader {
 
   size_t batches_per_epoch() const;
   // Starts making the batches of `epoch` (its shuffle and augmentation depend on seed and
-  // epoch only); call before next().
-  void start_epoch(uint64_t epoch);
+  // epoch only) from batch `first` on (a resumed run skips what it did without making it);
+  // call before next().
+  void start_epoch(uint64_t epoch, size_t first = 0);
   // The next batch of the current epoch in order, or nullopt at its end. Rethrows, as
   // nvs::Error naming the file, a failure to read an image or a voxel file.
   std::optional<Batch> next();

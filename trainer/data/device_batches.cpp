@@ -30,9 +30,9 @@ void DeviceBatches::stop() {
   if (uploader_.joinable()) uploader_.join();  // it finishes at most the batch it is waiting for
 }
 
-void DeviceBatches::start_epoch(uint64_t epoch) {
+void DeviceBatches::start_epoch(uint64_t epoch, size_t first) {
   stop();
-  loader_.start_epoch(epoch);
+  loader_.start_epoch(epoch, first);
   ready_.clear();
   free_.clear();
   for (int i = 0; i < int(slots_.size()); ++i) free_.push_back(i);

@@ -29,8 +29,8 @@ class DeviceBatches {
   DeviceBatches(const DeviceBatches&) = delete;
   DeviceBatches& operator=(const DeviceBatches&) = delete;
 
-  // Starts the loader's epoch and the uploads ahead of next().
-  void start_epoch(uint64_t epoch);
+  // Starts the loader's epoch (from batch `first`) and the uploads ahead of next().
+  void start_epoch(uint64_t epoch, size_t first = 0);
   // The next batch on the device, or nullptr at the epoch's end. The slot stays untouched until
   // the following next() or start_epoch(): call it only when the device is done with this one.
   // Rethrows the loader's or the upload's failure.

@@ -1,5 +1,8 @@
 #include "checkpoint.hpp"
 
+#include <algorithm>
+#include <cmath>
+
 #include <charconv>
 #include <map>
 
@@ -91,7 +94,12 @@ json metadata_json(const Checkpoint& c, const char* key) {
 void save_checkpoint(const std::filesystem::path& path, const TrainingState& state, const CheckpointInfo& info) {
   const Layout l = layout(state, path.string());
   st::File f;
-  for (const auto& [name, t] : l.floats) f.tensors[name] = {t->shape(), t->download()};
+  for (const auto& [name, t] : l.floats) {
+    std::vector<float> v = t->download();
+    if (!std::all_of(v.begin(), v.end(), [](float x) { return std::isfinite(x); }))
+      throw Error(path.string() + ": not written: tensor '" + name + "' holds a non-finite value");
+    f.tensors[name] = {t->shape(), std::move(v)};
+  }
   for (const auto& [name, c] : l.counters) f.int64_tensors[name] = {{}, {c->value}};
   f.metadata = {{"step", std::to_string(info.step)},
                 {"epoch", std::to_string(info.epoch)},
@@ -111,7 +119,7 @@ Checkpoint load_checkpoint(const std::filesystem::path& path) {
   return c;
 }
 
-void restore_checkpoint(const Checkpoint& ckpt, const TrainingState& state, const ModelConfig& running) {
+void restore_checkpoint(const Checkpoint& ckpt, const TrainingState& state, const ModelConfig& running, bool part) {
   const std::string where = ckpt.path.string();
   const Layout l = layout(state, where);
   const auto& floats = ckpt.file.tensors;
@@ -119,6 +127,7 @@ void restore_checkpoint(const Checkpoint& ckpt, const TrainingState& state, cons
 
   json there = to_json(ckpt.info.config), here = to_json(running);
   there.erase("training"), here.erase("training");
+  if (part) there.erase("mode"), here.erase("mode");
   if (there != here) {
     std::string msg = where + ": made for another model: " + first_difference(there, here, "");
     for (const auto& [name, t] : l.floats) {
@@ -146,7 +155,7 @@ void restore_checkpoint(const Checkpoint& ckpt, const TrainingState& state, cons
     if (!it->second.shape.empty()) throw Error(where + ": tensor '" + name + "' is " + shape_of(it->second.shape) + ", not a scalar");
   }
   // Without optimizer slots (inference) the optimizer's tensors are not wanted, nor unexpected.
-  auto skipped = [&](const std::string& name) { return state.optimizer.empty() && name.rfind("optimizer.", 0) == 0; };
+  auto skipped = [&](const std::string& name) { return part || (state.optimizer.empty() && name.rfind("optimizer.", 0) == 0); };
   std::vector<std::string> extra;
   for (const auto& [name, t] : floats)
     if (!l.floats.count(name) && !skipped(name)) extra.push_back(name);

@@ -46,7 +46,9 @@ struct Checkpoint {
   safetensors::File file;  // counters exact, in int64_tensors
 };
 
-// Downloads every tensor of `state` (no submitted work may be using them) and writes the file.
+// Downloads every tensor of `state` (no submitted work may be using them) and writes the file;
+// a non-finite value anywhere is an error naming the tensor, and nothing is written (the file
+// there stays the last good state).
 void save_checkpoint(const std::filesystem::path& path, const TrainingState& state, const CheckpointInfo& info);
 // Reads and checks the file and its metadata; errors name the file.
 Checkpoint load_checkpoint(const std::filesystem::path& path);
@@ -54,6 +56,11 @@ Checkpoint load_checkpoint(const std::filesystem::path& path);
 // checkpoint whose config differs from `running` in a model field (any but "training") is
 // refused naming the field and the first tensor whose shape differs, as is one with a tensor
 // missing, of another shape, or that `state` has no place for.
-void restore_checkpoint(const Checkpoint& ckpt, const TrainingState& state, const ModelConfig& running);
+//
+// With `part`, `state` may be a part of the checkpoint's model (inference: the reconstructor
+// without NVS-Net, NVS-Net without the reconstructor; or another mode's model): only the
+// tensors it has are loaded, every one of them must be there with its shape, and the configs
+// are compared without their "mode".
+void restore_checkpoint(const Checkpoint& ckpt, const TrainingState& state, const ModelConfig& running, bool part = false);
 
 }  // namespace nvs::model

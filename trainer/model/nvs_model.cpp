@@ -68,19 +68,15 @@ void NvsModel::set_training(bool on) {
   refiner_.set_training(on);
 }
 
-void NvsModel::record_step(Recorder& rec, const Tensor& images, const Tensor& voxels, const std::vector<int>& base) {
-  const int64_t N = int64_t(B_) * V_;
+void NvsModel::record_forward(Recorder& rec, const Tensor& images, const std::vector<int>& base) {
   const Shape& in = encoder_.input_shape();
   if (images.shape() != Shape{B_, V_, 3, in[2], in[3]})
-    throw Error("training step: images " + shape_string(images.shape()) + ", expected " + shape_string({B_, V_, 3, in[2], in[3]}));
-  if (voxels.shape() != Shape{B_, S_}) throw Error("training step: voxels " + shape_string(voxels.shape()) + ", expected " + shape_string({B_, S_}));
-  if (base.size() != size_t(B_)) throw Error("training step: " + std::to_string(base.size()) + " base views for a batch of " + std::to_string(B_));
-  if (mode_ == Mode::Pix2Vox)
-    for (int v : base)
-      if (v != 0) throw Error("training step (pix2vox): each pair's first view is its base (0), not " + std::to_string(v));
-  zero_grads(rec, params_);
-
-  // Forward.
+    throw Error("model: images " + shape_string(images.shape()) + ", expected " + shape_string({B_, V_, 3, in[2], in[3]}));
+  if (base.size() != size_t(B_)) throw Error("model: " + std::to_string(base.size()) + " base views for a batch of " + std::to_string(B_));
+  for (int v : base) {
+    if (v < 0 || v >= V_) throw Error("model: base view " + std::to_string(v) + " is not one of the " + std::to_string(V_) + " views");
+    if (mode_ == Mode::Pix2Vox && v != 0) throw Error("model (pix2vox): each pair's first view is its base (0), not " + std::to_string(v));
+  }
   const Tensor& features = encoder_.forward(rec, images.reshape(in));
   if (head_) {
     for (int b = 0; b < B_; ++b) {
@@ -90,9 +86,15 @@ void NvsModel::record_step(Recorder& rec, const Tensor& images, const Tensor& vo
     kernels::softmax_forward(rec, head_->forward(rec, base_features_), p_, 1);
   }
   const Tensor& raw = decoder_.forward(rec, features);
-  const Tensor& fused = fusion_.forward(rec, scores_.forward(rec, raw), decoder_.coarse(), base);
-  const Tensor& v = refiner_.forward(rec, fused);
-  loss_fn_.forward_backward(rec, v.reshape({B_, V_, S_}), p_, voxels, loss_, dv_, head_ ? dp_ : Tensor());
+  refiner_.forward(rec, fusion_.forward(rec, scores_.forward(rec, raw), decoder_.coarse(), base));
+}
+
+void NvsModel::record_step(Recorder& rec, const Tensor& images, const Tensor& voxels, const std::vector<int>& base) {
+  const int64_t N = int64_t(B_) * V_;
+  if (voxels.shape() != Shape{B_, S_}) throw Error("training step: voxels " + shape_string(voxels.shape()) + ", expected " + shape_string({B_, S_}));
+  zero_grads(rec, params_);
+  record_forward(rec, images, base);
+  loss_fn_.forward_backward(rec, reconstructions().reshape({B_, V_, S_}), p_, voxels, loss_, dv_, head_ ? dp_ : Tensor());
 
   // Backward.
   fusion_.backward(rec, refiner_.backward(rec, dv_.reshape(volume_of(N, dim_))));

@@ -36,9 +36,14 @@ class NvsModel {
 
   int batch() const { return B_; }
   int views() const { return V_; }
+  // Records the forward pass alone, in the mode set_training() chose: p from NVS-Net on each
+  // sample's base view (fixed in pix2vox mode) and the reconstruction of every (base, candidate)
+  // pair. In eval mode pair (b, i) depends on views b and i only: it is the two-view
+  // reconstruction of the evaluation protocol. images B x V x 3 x H x W (V = 2 in pix2vox
+  // mode), base[b] in [0, V) (0 in pix2vox mode).
+  void record_forward(Recorder& rec, const Tensor& images, const std::vector<int>& base);
   // Records one training step's forward and backward (gradients zeroed first; the optimizer is
-  // the caller's): images B x V x 3 x H x W (V = 2 in pix2vox mode), voxels B x D^3 (0 or 1),
-  // base[b] in [0, V) (0 in pix2vox mode).
+  // the caller's), with voxels B x D^3 (0 or 1) as the targets.
   void record_step(Recorder& rec, const Tensor& images, const Tensor& voxels, const std::vector<int>& base);
   const Tensor& loss() const { return loss_; }            // 1 value, after the step ran
   const Tensor& probabilities() const { return p_; }      // B x V (fixed in pix2vox mode)

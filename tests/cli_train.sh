@@ -1,0 +1,91 @@
+#!/usr/bin/env bash
+# `nvs train` as a user runs it, on a tiny generated dataset and a tiny config of the small
+# preset's structure: the run directory, a resumed run equal to an uninterrupted one (the same
+# checkpoint bytes, the same metrics lines), Ctrl-C, and the refusals: a run directory already
+# in use, changed settings on resume, a truncated checkpoint, another model's checkpoint,
+# missing views, a non-finite loss.
+set -euo pipefail
+nvs=$1
+d=$(mktemp -d)
+trap 'rm -rf "$d"' EXIT
+fail() { echo "FAIL: $*"; exit 1; }
+novalidation() { if grep -q '\[vulkan validation\]' "$1"; then cat "$1"; fail "validation message"; fi; }
+run() {  # run LOG ARGS...: nvs ARGS, its output in LOG, which must have no validation message
+  local log=$1; shift
+  "$nvs" "$@" >"$log" 2>&1 || { cat "$log"; fail "nvs $*"; }
+  novalidation "$log"
+}
+refused() {  # refused PATTERN ARGS...: nvs ARGS must fail with an error line matching PATTERN
+  local pattern=$1; shift
+  if "$nvs" "$@" >"$d/log" 2>&1; then cat "$d/log"; fail "accepted: nvs $*"; fi
+  grep -Eq "^nvs: error: $pattern" "$d/log" || { cat "$d/log"; fail "message for: nvs $*"; }
+}
+steps() { grep -o '"step":[0-9]*,"epoch":[0-9]*,"loss":[^,]*' "$1"; }
+
+run "$d/log" data make --out "$d/data" --categories chair,table,car,airplane --per-category 4 --size 32
+cat >"$d/tiny.json" <<'EOF'
+{
+  "base": "small",
+  "image_size": 28,
+  "views": 3,
+  "trunk": {"stages": [{"channels": [8], "batch_norm": true, "activation": "relu", "pool": false}],
+            "head_channels": 8, "head_padding": 0, "head_pool": 3, "encoder_channels": 4},
+  "nvs_head": {"channels": 8, "fc_hidden": 16},
+  "decoder": {"channels": [16, 8, 8, 8]},
+  "fusion": {"channels": [4, 1]},
+  "refiner": {"channels": [4, 8, 8], "fc_hidden": 32},
+  "training": {"batch": 2, "epochs": 2, "log_every": 1}
+}
+EOF
+args=(--data "$d/data" --preset "$d/tiny.json")
+
+# Uninterrupted: two epochs, a metrics line per step and per epoch, both checkpoints.
+run "$d/log" train "${args[@]}" --out "$d/a"
+cat "$d/log"
+grep -q "^trained after [0-9]* steps (2 epochs done)" "$d/log" || fail "summary line"
+for f in config.json metrics.jsonl last.safetensors best.safetensors; do [ -s "$d/a/$f" ] || fail "$f missing"; done
+[ "$(grep -c '"val_iou"' "$d/a/metrics.jsonl")" = 2 ] || { cat "$d/a/metrics.jsonl"; fail "no val_iou on each epoch's line"; }
+n=$(steps "$d/a/metrics.jsonl" | wc -l)
+[ "$n" -ge 6 ] || fail "$n step lines"
+grep -q '"image_size": 28' "$d/a/config.json" || fail "config.json is not the resolved config"
+
+# Stopped after 3 steps, then resumed: the same metrics and the same final checkpoint, byte for byte.
+run "$d/log" train "${args[@]}" --out "$d/b" --max-steps 3
+grep -q "^stopped after 3 steps" "$d/log" || { cat "$d/log"; fail "max-steps summary"; }
+run "$d/log" train "${args[@]}" --out "$d/b" --resume
+diff <(steps "$d/a/metrics.jsonl") <(steps "$d/b/metrics.jsonl") || fail "resumed losses differ from the uninterrupted run's"
+[ "$(grep -c . "$d/b/metrics.jsonl")" = "$(grep -c . "$d/a/metrics.jsonl")" ] || fail "metrics lines missing or repeated"
+cmp "$d/a/last.safetensors" "$d/b/last.safetensors" || fail "resumed final checkpoint differs"
+
+# Ctrl-C: the step in flight finishes, last.safetensors is written, exit 130; --resume
+# completes (the run asked for 50 epochs, so it is still going when the signal comes; the
+# resumed one for the 2 of the run above).
+"$nvs" train "${args[@]}" --out "$d/c" --checkpoint-every 0 --epochs 50 >"$d/log" 2>&1 &
+pid=$!
+for _ in $(seq 600); do [ -s "$d/c/metrics.jsonl" ] && break; sleep 0.1; done
+kill -INT $pid
+status=0; wait $pid || status=$?
+[ "$status" = 130 ] || { cat "$d/log"; fail "Ctrl-C exit status $status"; }
+grep -q "^continue with: nvs train" "$d/log" || { cat "$d/log"; fail "Ctrl-C message"; }
+run "$d/log" train "${args[@]}" --out "$d/c" --resume --epochs 2
+cmp "$d/a/last.safetensors" "$d/c/last.safetensors" || fail "run resumed after Ctrl-C differs"
+
+# Refusals, each one line naming the file or the setting, none touching the run.
+refused ".*/a: already holds a run \(last.safetensors\); pass --resume" train "${args[@]}" --out "$d/a"
+refused ".*/a/last.safetensors: --batch 4 differs from the run's 2" train "${args[@]}" --out "$d/a" --resume --batch 4
+refused ".*/a/last.safetensors: --preset small differs" train --data "$d/data" --preset small --out "$d/a" --resume
+cmp "$d/a/last.safetensors" "$d/b/last.safetensors" || fail "a refused run changed the checkpoint"
+refused ".*/none/last.safetensors: nothing to resume" train "${args[@]}" --out "$d/none" --resume
+mkdir "$d/t" && head -c 1000 "$d/a/last.safetensors" >"$d/t/last.safetensors"
+refused ".*/t/last.safetensors: " train "${args[@]}" --out "$d/t" --resume
+
+# A learning rate that sends the weights to infinity: the run stops at once, naming the step and
+# the tensor, and writes no checkpoint of that state.
+refused "step 1: .*non-finite.*; stopped; no checkpoint was written" train "${args[@]}" --out "$d/n" --lr 1e38 --checkpoint-every 1
+[ ! -e "$d/n/last.safetensors" ] || fail "a non-finite state was saved"
+
+# Missing views: a view's image removed is an error naming it.
+victim=$(ls -d "$d"/data/chair/* | head -1)
+rm "$victim/01.png"
+refused ".*01.png" train "${args[@]}" --out "$d/m"
+echo "OK"
