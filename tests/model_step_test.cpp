@@ -16,8 +16,7 @@ using namespace nvs::model;
 
 namespace {
 
-// The small preset's structure at a few channels per layer (on lavapipe a convolution with so
-// few output channels costs about what one with 16 does: its tiles are mostly padding), 28 px images, 2 views (the cost on
+// The small preset's structure at a few channels per layer, 28 px images, 2 views (the cost on
 // lavapipe is in the 32^3 volumes of every pair, which no width makes small).
 ModelConfig tiny() {
   ModelConfig c = preset("small");

@@ -128,7 +128,19 @@ TrainResult train(Context& ctx, const TrainOptions& o, const std::atomic<bool>& 
   data::write_file_atomically(o.out / "config.json", model::to_json(config).dump(2) + "\n");
 
   const int B = tc.batch, V = config.views;
-  model::NvsModel net(ctx, config, B);
+  // A model too large for the device fails here, before any work: say what to change.
+  auto too_large = [&](const Error& e) {
+    return Error(std::string(e.what()) + " (the model at batch " + std::to_string(B) + " does not fit " + ctx.profile().name +
+                 "'s memory; a smaller --batch, or a smaller preset, may)");
+  };
+  std::unique_ptr<model::NvsModel> model_holder;
+  try {
+    model_holder = std::make_unique<model::NvsModel>(ctx, config, B);
+  } catch (const Error& e) {
+    if (std::string(e.what()).find("out of device memory") == std::string::npos) throw;
+    throw too_large(e);
+  }
+  model::NvsModel& net = *model_holder;
   std::vector<std::pair<Tensor, Tensor>> trained;
   for (model::Parameter* q : net.parameters())
     if (q->trainable) trained.emplace_back(q->value, q->grad);
