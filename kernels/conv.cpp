@@ -130,6 +130,7 @@ struct Conv::Impl {
   std::vector<Pass> bwd;  // one per stride phase
   bool bwd_zero_first = false;
   Tensor scratch_x, scratch_gy, scratch_w, scratch_partial;
+  mutable BufferRange x_layout_of;  // the tensor scratch_x last received the layout of
 
   bool texel() const { return variant == GemmVariant::Texel; }
   void plan();
@@ -144,7 +145,8 @@ struct Conv::Impl {
             std::initializer_list<Arg> args, const ConvPush& push) const;
   void eq_forward(Recorder& rec, const Tensor& x, const Tensor& w, const Tensor& bias, const Tensor& y) const;
   void eq_backward(Recorder& rec, const Tensor& gy, const Tensor& w, const Tensor& bias, const Tensor& gx) const;
-  void eq_weight(Recorder& rec, const Tensor& x, const Tensor& gy, const Tensor& gw, bool accumulate) const;
+  void eq_weight(Recorder& rec, const Tensor& x, const Tensor& gy, const Tensor& gw, bool accumulate, bool unchanged) const;
+  void lay_out_x(Recorder& rec, const Tensor& x) const;
 };
 
 std::string Conv::Impl::shapes() const {
@@ -363,8 +365,13 @@ void Conv::Impl::core(Recorder& rec, const std::string& stem, const Pass& pass, 
                uint32_t((pass.N + cols - 1) / cols), uint32_t((pass.M + rows - 1) / rows), uint32_t(pass.split));
 }
 
-void Conv::Impl::eq_forward(Recorder& rec, const Tensor& x, const Tensor& w, const Tensor& bias, const Tensor& y) const {
+void Conv::Impl::lay_out_x(Recorder& rec, const Tensor& x) const {
   regrid(rec, x_layout, x, scratch_x);
+  x_layout_of = x.range();
+}
+
+void Conv::Impl::eq_forward(Recorder& rec, const Tensor& x, const Tensor& w, const Tensor& bias, const Tensor& y) const {
+  lay_out_x(rec, x);
   run(rec, fwd, w, scratch_x, y, bias, 0.0f);
 }
 
@@ -377,8 +384,9 @@ void Conv::Impl::eq_backward(Recorder& rec, const Tensor& gy, const Tensor& w, c
   for (const Pass& pass : bwd) run(rec, pass, w, scratch_gy, gx, bias, 0.0f);
 }
 
-void Conv::Impl::eq_weight(Recorder& rec, const Tensor& x, const Tensor& gy, const Tensor& gw, bool accumulate) const {
-  regrid(rec, x_layout, x, scratch_x);
+void Conv::Impl::eq_weight(Recorder& rec, const Tensor& x, const Tensor& gy, const Tensor& gw, bool accumulate, bool unchanged) const {
+  const BufferRange r = x.range();
+  if (!(unchanged && r.buffer == x_layout_of.buffer && r.offset == x_layout_of.offset && r.size == x_layout_of.size)) lay_out_x(rec, x);
   Tensor dense = scratch_gy.slice(0, gy_dense_layout.floats());
   regrid(rec, gy_dense_layout, gy, dense);
   // op(A) is gy on the grid, op(B)^T rows are x at each tap's offset: A is read directly,
@@ -488,16 +496,16 @@ void Conv::backward_data(Recorder& rec, const Tensor& gy, const Tensor& w, const
 }
 
 void Conv::backward_weight(Recorder& rec, const Tensor& x, const Tensor& gy, const Tensor& gw, const Tensor& gbias,
-                           bool accumulate) const {
+                           bool accumulate, bool unchanged) const {
   const Impl& I = *impl_;
   I.check("backward_weight", "input", x, I.in_shape);
   I.check("backward_weight", "output gradient", gy, I.out_shape);
   I.check("backward_weight", "weight gradient", gw, I.w_shape);
   if (gbias.defined()) I.check("backward_weight", "bias gradient", gbias, {I.out_shape[1]});
   if (I.spec.transposed)
-    I.eq_weight(rec, gy, x, gw, accumulate);
+    I.eq_weight(rec, gy, x, gw, accumulate, unchanged);
   else
-    I.eq_weight(rec, x, gy, gw, accumulate);
+    I.eq_weight(rec, x, gy, gw, accumulate, unchanged);
   if (gbias.defined()) {
     int64_t spatial = 1;
     for (size_t a = 2; a < I.out_shape.size(); ++a) spatial *= I.out_shape[a];

@@ -54,8 +54,13 @@ class Conv {
   // gx = dL/dx for gy = dL/dy.
   void backward_data(Recorder& rec, const Tensor& gy, const Tensor& w, const Tensor& gx) const;
   // gw (and gbias, when defined) = dL/dw (dL/dbias), added to what is there when accumulate.
+  // With `unchanged`, the caller promises that the tensor this plan last laid out for its
+  // weight product (x of the last forward; for a transposed convolution, gy of the last
+  // backward_data) has not been written since: when it is the same tensor the product reads
+  // that layout again instead of making it anew (the layout pass costs about a third of a
+  // small convolution on lavapipe).
   void backward_weight(Recorder& rec, const Tensor& x, const Tensor& gy, const Tensor& gw, const Tensor& gbias,
-                       bool accumulate = false) const;
+                       bool accumulate = false, bool unchanged = false) const;
 
  private:
   struct Impl;

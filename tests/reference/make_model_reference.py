@@ -13,7 +13,11 @@ num_batches_tracked (int64 in PyTorch) is saved as F32 like everything else. __m
 make_reference.py's save(), which writes the safetensors format by hand.
 The pix2vox_* cases (model_case()) have several inputs and outputs: each input <in> is saved with
 grad_<in>, each output <out> with its random upstream gradient grad_<out>; see README.md.
+nvs_model_tiny is one training step of the whole model (nvs_torch.NvsModel) at a tiny config,
+saved with its images, voxels, p, reconstructions, loss and every gradient; see README.md.
+The torch modules are nvs_torch.py's, shared with bench/torch_train_step.py.
 """
+import json
 import os
 import sys
 
@@ -21,6 +25,7 @@ import torch
 import torch.nn as nn
 
 from make_reference import HERE, distinct, hash_seed, save, away_from
+from nvs_torch import Decoder, MergerScores, NvsModel, Refiner, fuse, weighted_bce
 
 OUT = "modules"  # under tests/reference
 
@@ -64,108 +69,30 @@ def away_from_zero(*shape, scale=2.0):
     return away_from(sample(shape), [0.0], 1e-3, sample)
 
 
-# ---- Pix2Vox's decoder, merger and refiner (hzxie/Pix2Vox models/*.py), at tiny widths ------
-# TCONV_USE_BIAS = False, LEAKY_VALUE = 0.2. The widths are parameters, as on the C++ side.
-
-
-def tconv_bn_relu(cin, cout):
-    return nn.Sequential(nn.ConvTranspose3d(cin, cout, kernel_size=4, stride=2, padding=1, bias=False),
-                         nn.BatchNorm3d(cout), nn.ReLU())
-
-
-class Decoder(nn.Module):
-    """widths[0] channels at 2^3, one ConvTranspose3d k4 s2 p1 + BN + ReLU per further width
-    (four of them: 2^3 -> 32^3), then ConvTranspose3d k1 + sigmoid: the coarse volume."""
-
-    def __init__(self, widths):
-        super().__init__()
-        self.c0 = widths[0]
-        for i in range(1, len(widths)):
-            self.add_module(f"layer{i}", tconv_bn_relu(widths[i - 1], widths[i]))
-        self.add_module(f"layer{len(widths)}", nn.Sequential(
-            nn.ConvTranspose3d(widths[-1], 1, kernel_size=1, bias=False), nn.Sigmoid()))
-
-    def forward(self, x):
-        layers = list(self.children())
-        v = x.view(-1, self.c0, 2, 2, 2)
-        for layer in layers[:-1]:
-            v = layer(v)
-        coarse = layers[-1](v)
-        return {"raw": torch.cat((v, coarse), dim=1), "coarse": coarse}
-
-
-class MergerScores(nn.Module):
-    """The merger's per-view score network: Conv3d k3 p1 + BN + LeakyReLU(0.2) per width."""
-
-    def __init__(self, widths):
-        super().__init__()
-        for i in range(1, len(widths)):
-            self.add_module(f"layer{i}", nn.Sequential(
-                nn.Conv3d(widths[i - 1], widths[i], kernel_size=3, padding=1),
-                nn.BatchNorm3d(widths[i]), nn.LeakyReLU(0.2)))
-
-    def forward(self, raw):
-        for layer in self.children():
-            raw = layer(raw)
-        return raw
-
-
-def fuse(scores, coarse, pairs):
-    """3D-NVS's fusion of view pairs (DESIGN.md section 5, Pix2Vox's merger on two views): per
-    pair, softmax of the two score maps across the views, weighted sum of the two coarse
-    volumes, clamp to [0, 1]."""
-    fused = []
-    for b, c in pairs:
-        w = torch.softmax(torch.stack((scores[b], scores[c])), dim=0)
-        fused.append(torch.clamp(w[0] * coarse[b] + w[1] * coarse[c], min=0, max=1))
-    return torch.stack(fused)
-
-
-class Refiner(nn.Module):
-    """Pix2Vox's refiner: widths (1, c1, c2, c3) down (Conv3d k4 p2 + BN + LeakyReLU(0.2) +
-    MaxPool3d 2, 32^3 -> 4^3), Linear c3*4^3 -> hidden -> c3*4^3 (+ ReLU each), up with skips."""
-
-    def __init__(self, widths, hidden, size=32):
-        super().__init__()
-        c = widths
-        self.least = size // 8
-        self.flat = c[3] * self.least ** 3
-        down = lambda a, b: nn.Sequential(nn.Conv3d(a, b, kernel_size=4, padding=2), nn.BatchNorm3d(b),
-                                          nn.LeakyReLU(0.2), nn.MaxPool3d(kernel_size=2))
-        self.layer1, self.layer2, self.layer3 = down(c[0], c[1]), down(c[1], c[2]), down(c[2], c[3])
-        self.layer4 = nn.Sequential(nn.Linear(self.flat, hidden), nn.ReLU())
-        self.layer5 = nn.Sequential(nn.Linear(hidden, self.flat), nn.ReLU())
-        self.layer6 = tconv_bn_relu(c[3], c[2])
-        self.layer7 = tconv_bn_relu(c[2], c[1])
-        self.layer8 = nn.Sequential(nn.ConvTranspose3d(c[1], c[0], kernel_size=4, stride=2, padding=1, bias=False),
-                                    nn.Sigmoid())
-
-    def forward(self, v32l):
-        v16l = self.layer1(v32l)
-        v8l = self.layer2(v16l)
-        v4l = self.layer3(v8l)
-        f = self.layer5(self.layer4(v4l.view(-1, self.flat)))
-        v4r = v4l + f.view(v4l.shape)
-        v8r = v8l + self.layer6(v4r)
-        v16r = v16l + self.layer7(v8r)
-        return {"out": (v32l + self.layer8(v16r)) * 0.5}
-
-
 def kink_gaps(module, run):
     """Runs run() with hooks on module's ReLUs, LeakyReLUs and max-pools, and returns the
     smallest |input| at an activation and the smallest gap between the two largest values of a
-    pooling window: how far the data stays from where rounding could change a branch."""
+    pooling window: how far the data stays from where rounding could change a branch. Also
+    counts the activation inputs and pooling windows within KINK_GAP of a branch ("*_near")
+    out of all of them ("*_total")."""
     gaps = {"activation": float("inf"), "pool": float("inf")}
+    counts = dict.fromkeys(("activation_near", "activation_total", "pool_near", "pool_total"), 0)
 
     def act(m, inp, out):
-        gaps["activation"] = min(gaps["activation"], inp[0].detach().abs().min().item())
+        x = inp[0].detach().abs()
+        gaps["activation"] = min(gaps["activation"], x.min().item())
+        counts["activation_near"] += int((x < KINK_GAP).sum())
+        counts["activation_total"] += x.numel()
 
     def pool(m, inp, out):
         k = m.kernel_size
         x = inp[0].detach()
         w = x.unfold(2, k, k).unfold(3, k, k).unfold(4, k, k).reshape(*x.shape[:2], -1, k ** 3)
         top = w.topk(2, dim=-1).values
-        gaps["pool"] = min(gaps["pool"], (top[..., 0] - top[..., 1]).min().item())
+        gap = top[..., 0] - top[..., 1]
+        gaps["pool"] = min(gaps["pool"], gap.min().item())
+        counts["pool_near"] += int((gap < KINK_GAP).sum())
+        counts["pool_total"] += gap.numel()
 
     hooks = []
     for m in module.modules():
@@ -176,6 +103,7 @@ def kink_gaps(module, run):
     result = run()
     for h in hooks:
         h.remove()
+    gaps.update(counts)
     return result, gaps
 
 
@@ -199,7 +127,7 @@ def model_case(name, make, inputs, forward, upstream, training=True, metadata=No
         leaves = {k: f().detach().requires_grad_(True) for k, f in inputs}
         tensors = {"state." + k: v.clone() for k, v in module.state_dict().items()}
         outs, gaps = kink_gaps(module, lambda: forward(module, **leaves))
-        if min(gaps.values()) >= KINK_GAP:
+        if min(gaps["activation"], gaps["pool"]) >= KINK_GAP:
             break
     else:
         raise RuntimeError(f"{name}: no draw clear of the kinks")
@@ -260,6 +188,59 @@ def pix2vox():
                metadata={"widths": ",".join(map(str, REFINER_WIDTHS)), "hidden": str(REFINER_HIDDEN)})
 
 
+# ---- The whole 3D-NVS model (trainer/model/nvs_model.hpp) at a tiny config ---------------
+# The preset structure with one pooled ReLU stage with batch norm and one ELU stage without
+# (32 -> 16 px), the padded head (16 -> 16 -> 16, MaxPool 2 -> 8), two encoder channels (the
+# decoder's 16 x 2^3), 3 views; written into the file's metadata for model::from_json.
+NVS_TINY = {
+    "mode": "3d-nvs", "image_size": 32, "views": 3, "voxel_dim": 32,
+    "trunk": {"stages": [{"channels": [4], "batch_norm": True, "activation": "relu", "pool": True},
+                         {"channels": [4], "batch_norm": False, "activation": "elu", "pool": False}],
+              "head_channels": 8, "head_padding": 1, "head_pool": 2, "encoder_channels": 2},
+    "nvs_head": {"channels": 4, "fc_hidden": 8},
+    "decoder": {"channels": [8, 4, 2, 2]},
+    "fusion": {"channels": [4, 2, 1]},
+    "refiner": {"channels": [2, 4, 8], "fc_hidden": 16},
+    "training": {"batch": 2, "epochs": 1, "seed": 0, "log_every": 1, "frozen_trunk_layers": 0,
+                 "optimizer": {"lr": 1e-4, "beta1": 0.9, "beta2": 0.999, "eps": 1e-8, "weight_decay": 0,
+                               "max_grad_norm": 0}},
+}
+NVS_TINY_BASE = (2, 0)  # per sample of the batch of 2
+
+
+def nvs_model_tiny():
+    """One training step of the whole model: forward in training mode, backward of the weighted
+    loss. PyTorch's default initialisation with randomised batch norms. With some 10^6
+    activation inputs, some always lie within KINK_GAP of a kink: the draw is not repeated, the
+    metadata counts them, and the test's tolerances allow for them."""
+    name = "nvs_model_tiny"
+    torch.manual_seed(hash_seed(name))
+    model = NvsModel(NVS_TINY)
+    randomise_batchnorms(model)
+    model.train()
+    B, V, H = len(NVS_TINY_BASE), NVS_TINY["views"], NVS_TINY["image_size"]
+    images = torch.rand(B, V, 3, H, H) * 2 - 1
+    voxels = torch.bernoulli(torch.full((B, NVS_TINY["voxel_dim"] ** 3), 0.3))
+    tensors = {"state." + k: v.clone() for k, v in model.state_dict().items()}
+    (p, v), gaps = kink_gaps(model, lambda: model(images, NVS_TINY_BASE))
+    loss = weighted_bce(p, v, voxels)
+    loss.backward()
+    tensors.update({"images": images, "voxels": voxels, "p": p, "reconstructions": v, "loss": loss.reshape(1)})
+    for k, q in model.named_parameters():
+        tensors["grad." + k] = q.grad
+    for k, b in model.named_buffers():
+        tensors["state_out." + k] = b
+    meta = {"generator": "tests/reference/make_model_reference.py", "op": "nvs_model", "training": 1,
+            "config": json.dumps(NVS_TINY, sort_keys=True), "base": ",".join(map(str, NVS_TINY_BASE)),
+            "parameters": sum(q.numel() for q in model.parameters()),
+            "min_activation_input": f"{gaps['activation']:.3g}", "min_pool_gap": f"{gaps['pool']:.3g}"}
+    meta.update({k: gaps[k] for k in ("activation_near", "activation_total", "pool_near", "pool_total")})
+    save(os.path.join(OUT, name), tensors, meta)
+    print(f"  {name}: loss {loss.item():.6f}, {meta['parameters']} parameters, activation inputs within {KINK_GAP} of 0: "
+          f"{gaps['activation_near']} of {gaps['activation_total']}, pool windows: {gaps['pool_near']} of {gaps['pool_total']}",
+          file=sys.stderr)
+
+
 def main():
     torch.set_num_threads(1)  # one summation order, run to run
     torch.use_deterministic_algorithms(True)
@@ -290,6 +271,7 @@ def main():
         nn.Sequential(nn.ConvTranspose3d(4, 2, 4, stride=2, padding=1, bias=False), nn.BatchNorm3d(2), nn.ReLU()),
         nn.Conv3d(2, 1, 1), nn.Sigmoid()), lambda: torch.randn(2, 2, 6, 6, 6))
     pix2vox()
+    nvs_model_tiny()
 
     folder = os.path.join(HERE, OUT)
     total = sum(os.path.getsize(os.path.join(folder, f)) for f in os.listdir(folder) if f.endswith(".safetensors"))

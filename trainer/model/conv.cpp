@@ -83,11 +83,15 @@ const Tensor& Conv::forward(Recorder& rec, const Tensor& x) {
 const Tensor& Conv::backward(Recorder& rec, const Tensor& gy) {
   check_shape(*this, "backward", "output gradient", gy, output_shape());
   if (!x_.defined()) throw Error(describe() + " backward: no forward recorded");
+  // Data pass first: the weight pass then finds its operand laid out already, by the forward
+  // (a convolution's x) or by the data pass (a transposed convolution's gy), when the batch
+  // ran as one chunk. The layer's input and gy are not written in between.
   for (int64_t k = 0; k < chunks_; ++k) {
     const Tensor gyk = gy.slice(k * chunk_, (k + 1) * chunk_);
-    if (needs_weight_pass(weight_, bias_))
-      conv_.backward_weight(rec, x_.slice(k * chunk_, (k + 1) * chunk_), gyk, weight_.grad, bias_.grad, /*accumulate=*/true);
     if (gx_.defined()) conv_.backward_data(rec, gyk, weight_.value, gx_.slice(k * chunk_, (k + 1) * chunk_));
+    if (needs_weight_pass(weight_, bias_))
+      conv_.backward_weight(rec, x_.slice(k * chunk_, (k + 1) * chunk_), gyk, weight_.grad, bias_.grad, /*accumulate=*/true,
+                            /*unchanged=*/true);
   }
   return gx_;
 }
