@@ -2,5 +2,5 @@
 add_subdirectory(data)
 add_subdirectory(model)
 add_subdirectory(train)
-add_executable(nvs main.cpp commands/devices.cpp commands/selftest.cpp commands/data.cpp commands/train.cpp)
+add_executable(nvs main.cpp commands/devices.cpp commands/selftest.cpp commands/data.cpp commands/train.cpp commands/infer.cpp)
 target_link_libraries(nvs PRIVATE nvs_train nvs_data nvs_kernels CLI11::CLI11 nlohmann_json::nlohmann_json nvs_warnings)

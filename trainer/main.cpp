@@ -15,6 +15,8 @@ int main(int argc, char** argv) {
   nvs::cli::add_selftest(app, common);
   nvs::cli::add_data(app, common);
   nvs::cli::add_train(app, common);
+  nvs::cli::add_select(app, common);
+  nvs::cli::add_reconstruct(app, common);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -15,5 +15,7 @@ void add_devices(CLI::App& app, Common& common);
 void add_selftest(CLI::App& app, Common& common);
 void add_data(CLI::App& app, Common& common);  // data make, render, voxelize
 void add_train(CLI::App& app, Common& common);
+void add_select(CLI::App& app, Common& common);       // nvs select: the next view from an image
+void add_reconstruct(CLI::App& app, Common& common);  // nvs reconstruct: voxels from two views
 
 }  // namespace nvs::cli

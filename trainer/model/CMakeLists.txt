@@ -2,7 +2,7 @@
 # parameters, preallocated state), the model's config and presets, checkpoints.
 add_library(nvs_model STATIC
   layer.cpp init.cpp conv.cpp batchnorm.cpp linear.cpp pool.cpp activation.cpp sequential.cpp view.cpp  # layers
-  decoder.cpp fusion.cpp refiner.cpp encoder.cpp nvs_head.cpp nvs_model.cpp  # the modules and the model
+  decoder.cpp fusion.cpp refiner.cpp encoder.cpp nvs_head.cpp nvs_model.cpp next_view_net.cpp  # the modules, the model, NVS-Net alone
   config.cpp checkpoint.cpp ${CMAKE_CURRENT_BINARY_DIR}/presets.cpp  # config, presets, checkpoints
 )
 target_include_directories(nvs_model PUBLIC ${CMAKE_SOURCE_DIR})
