@@ -13,7 +13,7 @@ add_executable(nvs-tests
   data_batches_test.cpp  # data: batches
   data_render_test.cpp data_store_test.cpp data_silhouette_test.cpp data_device_batches_test.cpp  # data: views, renderer, store, device batches
   model_layers_test.cpp model_modules_test.cpp model_step_test.cpp model_whole_test.cpp  # model: layers, modules, training step, the whole model vs PyTorch
-  model_config_test.cpp model_checkpoint_test.cpp  # model: config, checkpoints
+  model_config_test.cpp model_checkpoint_test.cpp model_pretrained_test.cpp  # model: config, checkpoints, a pretrained trunk
 )
 target_link_libraries(nvs-tests PRIVATE nvs_data nvs_model nvs_kernels Catch2::Catch2 nvs_warnings)
 target_compile_definitions(nvs-tests PRIVATE NVS_REFERENCE_DIR="${CMAKE_SOURCE_DIR}/tests/reference")

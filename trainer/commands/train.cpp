@@ -36,6 +36,10 @@ void add_train(CLI::App& app, Common& common) {
   auto* l = cmd->add_option("--lr", *lr, "Adam's learning rate (default: the preset's)")->check(CLI::PositiveNumber);
   auto* s = cmd->add_option("--seed", *seed, "Seed of the initialisation, shuffle, augmentation and view draws");
   cmd->add_flag("--resume", o->resume, "Continue the run in --out from its last.safetensors");
+  cmd->add_option("--init-trunk", o->init_trunk,
+                  "A new run's trunk from a VGG converted by scripts/convert_vgg16.py, its first training.frozen_trunk_layers "
+                  "modules frozen (default: from scratch, nothing frozen)")
+      ->check(CLI::ExistingFile);
   cmd->add_option("--checkpoint-every", o->checkpoint_every, "Steps between checkpoints (also at every epoch's end)")
       ->default_val(50)
       ->check(CLI::NonNegativeNumber);

@@ -3,7 +3,7 @@
 add_library(nvs_model STATIC
   layer.cpp init.cpp conv.cpp batchnorm.cpp linear.cpp pool.cpp activation.cpp sequential.cpp view.cpp  # layers
   decoder.cpp fusion.cpp refiner.cpp encoder.cpp nvs_head.cpp nvs_model.cpp next_view_net.cpp  # the modules, the model, NVS-Net alone
-  config.cpp checkpoint.cpp ${CMAKE_CURRENT_BINARY_DIR}/presets.cpp  # config, presets, checkpoints
+  config.cpp checkpoint.cpp pretrained.cpp ${CMAKE_CURRENT_BINARY_DIR}/presets.cpp  # config, presets, checkpoints, a pretrained trunk
 )
 target_include_directories(nvs_model PUBLIC ${CMAKE_SOURCE_DIR})
 target_link_libraries(nvs_model PUBLIC nvs_kernels nlohmann_json::nlohmann_json PRIVATE nvs_data nvs_warnings)

@@ -91,12 +91,12 @@ json metadata_json(const Checkpoint& c, const char* key) {
 
 }  // namespace
 
-void save_checkpoint(const std::filesystem::path& path, const TrainingState& state, const CheckpointInfo& info) {
+void save_checkpoint(const std::filesystem::path& path, const TrainingState& state, const CheckpointInfo& info, bool finite_only) {
   const Layout l = layout(state, path.string());
   st::File f;
   for (const auto& [name, t] : l.floats) {
     std::vector<float> v = t->download();
-    if (!std::all_of(v.begin(), v.end(), [](float x) { return std::isfinite(x); }))
+    if (finite_only && !std::all_of(v.begin(), v.end(), [](float x) { return std::isfinite(x); }))
       throw Error(path.string() + ": not written: tensor '" + name + "' holds a non-finite value");
     f.tensors[name] = {t->shape(), std::move(v)};
   }

@@ -46,10 +46,11 @@ struct Checkpoint {
   safetensors::File file;  // counters exact, in int64_tensors
 };
 
-// Downloads every tensor of `state` (no submitted work may be using them) and writes the file;
-// a non-finite value anywhere is an error naming the tensor, and nothing is written (the file
-// there stays the last good state).
-void save_checkpoint(const std::filesystem::path& path, const TrainingState& state, const CheckpointInfo& info);
+// Downloads every tensor of `state` (no submitted work may be using them) and writes the file.
+// With `finite_only` (training) a non-finite value anywhere is an error naming the tensor, and
+// nothing is written: the file there stays the last good state.
+void save_checkpoint(const std::filesystem::path& path, const TrainingState& state, const CheckpointInfo& info,
+                     bool finite_only = false);
 // Reads and checks the file and its metadata; errors name the file.
 Checkpoint load_checkpoint(const std::filesystem::path& path);
 // Uploads the checkpoint into `state`, whose model must be the one it was made with: a

@@ -18,6 +18,7 @@
 #include "trainer/model/config.hpp"
 #include "trainer/model/init.hpp"
 #include "trainer/model/nvs_model.hpp"
+#include "trainer/model/pretrained.hpp"
 #include "trainer/train/metrics_log.hpp"
 #include "trainer/train/validation.hpp"
 
@@ -103,6 +104,9 @@ TrainResult train(Context& ctx, const TrainOptions& o, const std::atomic<bool>& 
   const fs::path last = o.out / "last.safetensors", best = o.out / "best.safetensors";
   std::error_code ec;
   std::optional<model::Checkpoint> resumed;
+  if (o.resume && !o.init_trunk.empty())
+    throw Error("--init-trunk " + o.init_trunk.string() + ": a resumed run keeps the trunk it trained (" + last.string() +
+                "); --init-trunk starts a new run");
   if (o.resume) {
     if (!fs::exists(last, ec)) throw Error(last.string() + ": nothing to resume (no such file)");
     resumed = model::load_checkpoint(last);
@@ -127,6 +131,33 @@ TrainResult train(Context& ctx, const TrainOptions& o, const std::atomic<bool>& 
   if (ec) throw Error(o.out.string() + ": cannot create the run directory: " + ec.message());
   data::write_file_atomically(o.out / "config.json", model::to_json(config).dump(2) + "\n");
 
+  int64_t step = 0, epoch = 0, batch_in_epoch = 0;
+  double best_iou = -1, epoch_loss_sum = 0;
+  int64_t best_epoch = -1, epoch_steps = 0;
+  size_t metrics_lines = 0;
+  // The pretrained trunk the run started from ("": from scratch) and how many of its modules it
+  // keeps frozen: the config's frozen_trunk_layers under a pretrained trunk, none from scratch
+  // (randomly initialised layers are not worth keeping). A resumed run freezes what it froze,
+  // so that its optimizer covers the parameters whose moments the checkpoint holds.
+  std::string init_trunk = o.init_trunk.empty() ? std::string() : fs::absolute(o.init_trunk).string();
+  int frozen_modules = o.init_trunk.empty() ? 0 : tc.frozen_trunk_layers;
+  if (resumed) {
+    const nlohmann::json& t = resumed->info.trainer;
+    step = resumed->info.step, epoch = resumed->info.epoch;
+    try {
+      batch_in_epoch = t.at("batch").get<int64_t>();
+      metrics_lines = t.at("metrics_lines").get<size_t>();
+      best_iou = t.at("best_val_iou").get<double>();
+      best_epoch = t.at("best_epoch").get<int64_t>();
+      epoch_loss_sum = t.at("epoch_loss_sum").get<double>();
+      epoch_steps = t.at("epoch_steps").get<int64_t>();
+      init_trunk = t.at("init_trunk").get<std::string>();
+      frozen_modules = t.at("frozen_trunk_layers").get<int>();
+    } catch (const nlohmann::json::exception&) {
+      throw Error(last.string() + ": its trainer metadata is missing or malformed (not written by nvs train)");
+    }
+  }
+
   const int B = tc.batch, V = config.views;
   // A model too large for the device fails here, before any work: say what to change.
   auto too_large = [&](const Error& e) {
@@ -141,35 +172,30 @@ TrainResult train(Context& ctx, const TrainOptions& o, const std::atomic<bool>& 
     throw too_large(e);
   }
   model::NvsModel& net = *model_holder;
+  const size_t frozen = model::freeze_trunk(net.parameters(), frozen_modules);
   std::vector<std::pair<Tensor, Tensor>> trained;
   for (model::Parameter* q : net.parameters())
     if (q->trainable) trained.emplace_back(q->value, q->grad);
   kernels::Optimizer adam(ctx, tc.optimizer.kernel(), trained);
   const model::TrainingState state{net.parameters(), net.buffers(), net.counters(), adam.slots()};
 
-  int64_t step = 0, epoch = 0, batch_in_epoch = 0;
-  double best_iou = -1, epoch_loss_sum = 0;
-  int64_t best_epoch = -1, epoch_steps = 0;
-  size_t metrics_lines = 0;
   if (resumed) {
     model::restore_checkpoint(*resumed, state, config);
-    const nlohmann::json& t = resumed->info.trainer;
-    step = resumed->info.step, epoch = resumed->info.epoch;
-    try {
-      batch_in_epoch = t.at("batch").get<int64_t>();
-      metrics_lines = t.at("metrics_lines").get<size_t>();
-      best_iou = t.at("best_val_iou").get<double>();
-      best_epoch = t.at("best_epoch").get<int64_t>();
-      epoch_loss_sum = t.at("epoch_loss_sum").get<double>();
-      epoch_steps = t.at("epoch_steps").get<int64_t>();
-    } catch (const nlohmann::json::exception&) {
-      throw Error(last.string() + ": its trainer metadata is missing or malformed (not written by nvs train)");
-    }
   } else {
     Recorder rec(ctx);
     model::initialize(rec, net.parameters(), tc.seed);
     model::initialize(rec, net.buffers(), tc.seed);
     rec.run();
+  }
+  if (!init_trunk.empty()) {
+    std::string loaded;  // a resumed run's trunk, trained since, comes from its checkpoint
+    if (!resumed) {
+      const model::PretrainedTrunk p = model::load_trunk(o.init_trunk, net.parameters(), net.buffers(), net.counters(), config.trunk);
+      loaded = ": " + std::to_string(p.tensors) + " tensors of " + p.source +
+               (p.unused ? " (" + std::to_string(p.unused) + " past the trunk unused)" : "");
+    }
+    std::fprintf(stderr, "nvs train: pretrained trunk %s%s; its first %d modules frozen (%zu parameter tensors)\n", init_trunk.c_str(),
+                 loaded.c_str(), frozen_modules, frozen);
   }
   MetricsLog metrics(o.out / "metrics.jsonl", metrics_lines);
 
@@ -194,9 +220,10 @@ TrainResult train(Context& ctx, const TrainOptions& o, const std::atomic<bool>& 
   // The state to continue from: the step done, the epoch and batch the next step is in.
   auto save = [&](const fs::path& path) {
     nlohmann::json t{{"batch", batch_in_epoch},         {"metrics_lines", metrics.lines()}, {"best_val_iou", best_iou},
-                     {"best_epoch", best_epoch},        {"epoch_loss_sum", epoch_loss_sum}, {"epoch_steps", epoch_steps}};
+                     {"best_epoch", best_epoch},        {"epoch_loss_sum", epoch_loss_sum}, {"epoch_steps", epoch_steps},
+                     {"init_trunk", init_trunk},        {"frozen_trunk_layers", frozen_modules}};
     try {
-      model::save_checkpoint(path, state, {step, epoch, config, t});
+      model::save_checkpoint(path, state, {step, epoch, config, t}, /*finite_only=*/true);
     } catch (const Error& e) {
       throw Error("step " + std::to_string(step) + ": " + e.what() + "; stopped" + kept_note());
     }
@@ -208,8 +235,10 @@ TrainResult train(Context& ctx, const TrainOptions& o, const std::atomic<bool>& 
     result.seconds = seconds_since(started);
     return result;
   };
-  std::fprintf(stderr, "nvs train: %s, %zu training and %zu validation objects, batch %d, %lld steps an epoch%s\n",
-               o.preset.empty() ? model::default_preset_for(ctx.profile().type).c_str() : o.preset.c_str(), train_objects.size(),
+  const std::string preset_name = resumed      ? "the run's " + model::to_json(config).at("mode").get<std::string>() + " model"
+                                  : o.preset.empty() ? model::default_preset_for(ctx.profile().type)
+                                                     : o.preset;
+  std::fprintf(stderr, "nvs train: %s, %zu training and %zu validation objects, batch %d, %lld steps an epoch%s\n", preset_name.c_str(), train_objects.size(),
                val_objects.size(), B, static_cast<long long>(per_epoch),
                resumed ? (", resumed at step " + std::to_string(step)).c_str() : "");
 

@@ -6,7 +6,8 @@
 //                           and per epoch (also "epoch_loss", "seconds" and the val_* figures
 //                           of validation.hpp)
 //   RUN/last.safetensors    the latest state: weights, buffers, Adam's moments, step, epoch, the
-//                           position in the epoch and the metrics lines it covers
+//                           position in the epoch, the metrics lines it covers and the pretrained
+//                           trunk the run started from with how many of its modules stay frozen
 //   RUN/best.safetensors    the state of the epoch with the best validation IoU
 // Checkpoints are written atomically (model/checkpoint.hpp). Every random draw depends on the
 // seed and the step or epoch only (the loader's shuffle and augmentation, the base views), and
@@ -28,6 +29,10 @@ struct TrainOptions {
   std::optional<double> lr;
   std::optional<uint64_t> seed;
   bool resume = false;                         // continue RUN/last.safetensors
+  // A new run's trunk from a converted torchvision VGG (scripts/convert_vgg16.py, model/pretrained.hpp),
+  // its first training.frozen_trunk_layers modules then frozen; empty: the trunk trains from scratch,
+  // nothing frozen. Recorded in the checkpoints' trainer metadata, so that --resume freezes the same.
+  std::filesystem::path init_trunk;
   int checkpoint_every = 50;  // steps between writes of last.safetensors (and at every epoch's end)
   int64_t max_steps = 0;      // stop, saved and resumable, once the run has made this many steps; 0: none
   int threads = 2;            // image decoding and augmentation
