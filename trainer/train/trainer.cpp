@@ -291,7 +291,7 @@ TrainResult train(Context& ctx, const TrainOptions& o, const std::atomic<bool>& 
     // End of the epoch: validation, its metrics line, then the checkpoints that count it.
     const double mean_loss = epoch_steps ? epoch_loss_sum / double(epoch_steps) : 0.0;
     nlohmann::ordered_json line{{"step", step}, {"epoch", epoch}, {"loss", mean_loss}, {"epoch_loss", mean_loss},
-                        {"samples_per_s", double(session_steps * B) / std::max(1e-9, seconds_since(epoch_start))}};
+                        {"samples_per_s", double(session_steps * B) / std::max(1e-9, seconds_since(epoch_start))}};  // training alone
     bool improved = false;
     if (val_batches) {
       const Validation v = validate(ctx, net, *val_batches, pairs, stop);
