@@ -11,44 +11,18 @@ the path without weights. Nothing is downloaded: the model is built with weights
 Writes the first --layers modules of `features` (27: the paper's trunk, conv1_1 .. conv4_1 and
 its batch norm and ReLU) under torchvision's names, features.N.weight / .bias / .running_mean /
 .running_var as F32 and features.N.num_batches_tracked as an I64 scalar, as PyTorch keeps them.
-__metadata__ names the source. The safetensors format is written by hand (struct + json): the
+__metadata__ names the source. The safetensors format is written by safetensors_writer.py: the
 Python package is not needed. Needs Debian's python3-torch and python3-torchvision.
 """
 import argparse
 import hashlib
-import json
 import os
-import struct
 import sys
 
 import torch
 import torchvision
 
-DTYPES = {torch.float32: ("F32", "<f4"), torch.int64: ("I64", "<i8")}
-
-
-def save(path, tensors, metadata):
-    header, blobs, offset = {}, [], 0
-    for key in sorted(tensors):
-        t = tensors[key].detach().contiguous().cpu()
-        if t.is_floating_point():
-            t = t.to(torch.float32)
-        dtype, numpy_type = DTYPES[t.dtype]
-        data = t.numpy().astype(numpy_type).tobytes()
-        header[key] = {"dtype": dtype, "shape": list(t.shape), "data_offsets": [offset, offset + len(data)]}
-        blobs.append(data)
-        offset += len(data)
-    header["__metadata__"] = metadata
-    text = json.dumps(header, separators=(",", ":"), sort_keys=True).encode()
-    text += b" " * (-len(text) % 8)  # the data starts 8-aligned
-    tmp = path + ".tmp"
-    with open(tmp, "wb") as f:
-        f.write(struct.pack("<Q", len(text)))
-        f.write(text)
-        for b in blobs:
-            f.write(b)
-    os.replace(tmp, path)
-
+from safetensors_writer import write_safetensors
 
 def sha256(path):
     h = hashlib.sha256()
@@ -114,7 +88,7 @@ def main():
         "torch": torch.__version__,
         "torchvision": torchvision.__version__,
     }
-    save(a.out, tensors, metadata)
+    write_safetensors(a.out, tensors, metadata)
     print(f"{a.out}: {len(tensors)} tensors of vgg16_bn features[:{a.layers}], {os.path.getsize(a.out)} bytes; {source}")
 
 

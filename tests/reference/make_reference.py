@@ -7,40 +7,25 @@ and saves every tensor as F32. "out" is the forward result, "grad_out" a random 
 gradient, and "grad_<name>" the gradient of sum(out * grad_out) with respect to <name>.
 The file's __metadata__ holds "op" and the op's parameters as strings; a single number for a
 spatial parameter (stride, padding, ...) applies to every spatial dimension.
-The safetensors format is written by hand (struct + json): the Python package is not used.
+The safetensors format is written by scripts/safetensors_writer.py: the Python package is not used.
 """
-import json
 import os
-import struct
 import sys
 
 import torch
 import torch.nn.functional as F
 
 HERE = os.path.dirname(os.path.abspath(__file__))
+sys.path.insert(0, os.path.join(HERE, "..", "..", "scripts"))
+from safetensors_writer import write_safetensors  # noqa: E402
 
 
 def save(name, tensors, metadata):
-    header, blobs, offset = {}, [], 0
-    for key in sorted(tensors):
-        t = tensors[key].detach().to(torch.float32).contiguous().cpu()
-        data = t.numpy().astype("<f4").tobytes()
-        header[key] = {"dtype": "F32", "shape": list(t.shape), "data_offsets": [offset, offset + len(data)]}
-        blobs.append(data)
-        offset += len(data)
+    """Every tensor as F32 (counters included), the generator and torch version in the metadata."""
     meta = {"generator": "tests/reference/make_reference.py", "torch": torch.__version__}
     meta.update({k: str(v) for k, v in metadata.items()})
-    header["__metadata__"] = meta
-    text = json.dumps(header, separators=(",", ":"), sort_keys=True).encode()
-    text += b" " * (-len(text) % 8)  # data starts 8-aligned, as the reference writer does
     path = os.path.join(HERE, name + ".safetensors")
-    tmp = path + ".tmp"
-    with open(tmp, "wb") as f:
-        f.write(struct.pack("<Q", len(text)))
-        f.write(text)
-        for b in blobs:
-            f.write(b)
-    os.replace(tmp, path)
+    write_safetensors(path, {k: t.detach().to(torch.float32) for k, t in tensors.items()}, meta)
     print(f"{name}.safetensors  {os.path.getsize(path)} bytes")
 
 
