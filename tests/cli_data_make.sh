@@ -2,11 +2,7 @@
 # `nvs data make`, `nvs render`, `nvs voxelize` as a user runs them: the store's layout, same
 # seed -> same bytes, resuming after a killed run, failures listed with a non-zero exit.
 set -euo pipefail
-nvs=$1
-d=$(mktemp -d)
-trap 'rm -rf "$d"' EXIT
-fail() { echo "FAIL: $*"; exit 1; }
-novalidation() { if grep -q '\[vulkan validation\]' "$1"; then cat "$1"; fail "validation message"; fi; }
+source "$(dirname "$0")/cli_lib.sh"
 
 make_args=(--categories chair,airplane --per-category 2 --size 32)
 "$nvs" data make --out "$d/a" "${make_args[@]}" >"$d/log" 2>&1 || { cat "$d/log"; fail "data make"; }

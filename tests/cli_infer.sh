@@ -4,40 +4,14 @@
 # the same p both ways), reconstruct's binvox and preview, a pix2vox checkpoint in both, and
 # every bad input refused in one line naming it.
 set -euo pipefail
-nvs=$1
-d=$(mktemp -d)
-trap 'rm -rf "$d"' EXIT
-fail() { echo "FAIL: $*"; exit 1; }
-novalidation() { if grep -q '\[vulkan validation\]' "$1"; then cat "$1"; fail "validation message"; fi; }
-run() {  # run LOG ARGS...: nvs ARGS, its output in LOG, which must have no validation message
-  local log=$1; shift
-  "$nvs" "$@" >"$log" 2>&1 || { cat "$log"; fail "nvs $*"; }
-  novalidation "$log"
-}
-refused() {  # refused PATTERN ARGS...: nvs ARGS must exit 1 with one line, an error matching PATTERN
-  local pattern=$1; shift
-  local status=0
-  "$nvs" "$@" >"$d/log" 2>&1 || status=$?
-  [ "$status" = 1 ] || { cat "$d/log"; fail "exit status $status for: nvs $*"; }
-  [ "$(grep -c . "$d/log")" = 1 ] && grep -Eq "^nvs: error: $pattern" "$d/log" || { cat "$d/log"; fail "message for: nvs $*"; }
+source "$(dirname "$0")/cli_lib.sh"
+alone() {  # alone PATTERN ARGS...: refused, and the error is the only line printed
+  refused "$@"
+  [ "$(grep -c . "$d/log")" = 1 ] || { cat "$d/log"; fail "more than one line from: nvs ${*:2}"; }
 }
 
 run "$d/log" data make --out "$d/data" --categories chair,table --per-category 2 --size 32
-cat >"$d/tiny.json" <<'JSON'
-{
-  "base": "small",
-  "image_size": 28,
-  "views": 3,
-  "trunk": {"stages": [{"channels": [8], "batch_norm": true, "activation": "relu", "pool": false}],
-            "head_channels": 8, "head_padding": 0, "head_pool": 3, "encoder_channels": 4},
-  "nvs_head": {"channels": 8, "fc_hidden": 16},
-  "decoder": {"channels": [16, 8, 8, 8]},
-  "fusion": {"channels": [4, 1]},
-  "refiner": {"channels": [4, 8, 8], "fc_hidden": 32},
-  "training": {"batch": 2, "epochs": 2, "log_every": 1}
-}
-JSON
-run "$d/log" train --data "$d/data" --preset "$d/tiny.json" --out "$d/run" --max-steps 2 --batch 1
+run "$d/log" train --data "$d/data" --preset "$tiny" --out "$d/run" --max-steps 2 --batch 1
 ckpt=$d/run/last.safetensors
 [ -s "$ckpt" ] || { cat "$d/log"; fail "no checkpoint"; }
 object=$(ls -d "$d"/data/chair/* | head -1)
@@ -96,31 +70,31 @@ run "$d/log" reconstruct --checkpoint "$ckpt" --images "$object/00.png" "$object
 grep -q "32^3, 32768 occupied (100.0%) at threshold 0.00" "$d/log" || { cat "$d/log"; fail "threshold 0"; }
 
 # A pix2vox checkpoint: reconstruct works, select has no NVS-Net to run.
-sed 's/"base": "small"/"base": "pix2vox"/' "$d/tiny.json" >"$d/tiny-p2v.json"
+sed 's/"base": "small"/"base": "pix2vox"/' "$tiny" >"$d/tiny-p2v.json"
 run "$d/log" train --data "$d/data" --preset "$d/tiny-p2v.json" --out "$d/p2v" --max-steps 1 --batch 1
 run "$d/log" reconstruct --checkpoint "$d/p2v/last.safetensors" --images "$object/00.png" "$object/01.png" --views 0 1 --out "$d/p2v.binvox"
 grep -q "(pix2vox, step 1)" "$d/log" || { cat "$d/log"; fail "pix2vox reconstruct"; }
-refused ".*/p2v/last.safetensors: a pix2vox-preset checkpoint has no NVS-Net to select views with" \
+alone ".*/p2v/last.safetensors: a pix2vox-preset checkpoint has no NVS-Net to select views with" \
   select --checkpoint "$d/p2v/last.safetensors" --image "$object/00.png"
 
 # Bad input, each one line naming the file or the option, exit 1.
 rec=(--images "$object/00.png" "$object/01.png" --views 0 1 --out "$d/bad.binvox")
-refused ".*/none.safetensors: " select --checkpoint "$d/none.safetensors" --image "$object/00.png"
+alone ".*/none.safetensors: " select --checkpoint "$d/none.safetensors" --image "$object/00.png"
 head -c 1000 "$ckpt" >"$d/cut.safetensors"
-refused ".*/cut.safetensors: " select --checkpoint "$d/cut.safetensors" --image "$object/00.png"
-refused ".*/cut.safetensors: " reconstruct --checkpoint "$d/cut.safetensors" "${rec[@]}"
-refused ".*/none.png: no such image file" select --checkpoint "$ckpt" --image "$d/none.png"
-refused ".*/tiny.json: not a readable image" select --checkpoint "$ckpt" --image "$d/tiny.json"
-refused ".*/none.png: no such image file" reconstruct --checkpoint "$ckpt" --images "$object/00.png" "$d/none.png" --views 0 1 --out "$d/bad.binvox"
-refused ".*/tiny.json: not a readable image" reconstruct --checkpoint "$ckpt" --images "$d/tiny.json" "$object/00.png" --views 0 1 --out "$d/bad.binvox"
-refused "--images: 1 given; two images expected" reconstruct --checkpoint "$ckpt" --images "$object/00.png" --views 0 1 --out "$d/bad.binvox"
-refused "--images: 3 given; two images expected" reconstruct --checkpoint "$ckpt" --images "$object/00.png" "$object/01.png" "$object/02.png" --views 0 1 --out "$d/bad.binvox"
-refused "--views: '3' is not a view index of the model \(0 to 2\)" reconstruct --checkpoint "$ckpt" "${rec[@]:0:3}" --views 0 3 --out "$d/bad.binvox"
-refused "--views: '-1' is not a view index" reconstruct --checkpoint "$ckpt" "${rec[@]:0:3}" --views -1 0 --out "$d/bad.binvox"
-refused "--views: 'x' is not a view index" reconstruct --checkpoint "$ckpt" "${rec[@]:0:3}" --views x 0 --out "$d/bad.binvox"
-refused "--views: 1 given; two view indices expected" reconstruct --checkpoint "$ckpt" "${rec[@]:0:3}" --views 0 --out "$d/bad.binvox"
-refused ".*/nodir/v.binvox: cannot write \(no such directory" reconstruct --checkpoint "$ckpt" "${rec[@]:0:6}" --out "$d/nodir/v.binvox"
-refused ".*/nodir/v.png: cannot write \(no such directory" reconstruct --checkpoint "$ckpt" "${rec[@]}" --png "$d/nodir/v.png"
-refused ".*/data: cannot write \(it is a directory\)" reconstruct --checkpoint "$ckpt" "${rec[@]:0:6}" --out "$d/data"
+alone ".*/cut.safetensors: " select --checkpoint "$d/cut.safetensors" --image "$object/00.png"
+alone ".*/cut.safetensors: " reconstruct --checkpoint "$d/cut.safetensors" "${rec[@]}"
+alone ".*/none.png: no such image file" select --checkpoint "$ckpt" --image "$d/none.png"
+alone ".*/tiny_model.json: not a readable image" select --checkpoint "$ckpt" --image "$tiny"
+alone ".*/none.png: no such image file" reconstruct --checkpoint "$ckpt" --images "$object/00.png" "$d/none.png" --views 0 1 --out "$d/bad.binvox"
+alone ".*/tiny_model.json: not a readable image" reconstruct --checkpoint "$ckpt" --images "$tiny" "$object/00.png" --views 0 1 --out "$d/bad.binvox"
+alone "--images: 1 given; two images expected" reconstruct --checkpoint "$ckpt" --images "$object/00.png" --views 0 1 --out "$d/bad.binvox"
+alone "--images: 3 given; two images expected" reconstruct --checkpoint "$ckpt" --images "$object/00.png" "$object/01.png" "$object/02.png" --views 0 1 --out "$d/bad.binvox"
+alone "--views: '3' is not a view index of the model \(0 to 2\)" reconstruct --checkpoint "$ckpt" "${rec[@]:0:3}" --views 0 3 --out "$d/bad.binvox"
+alone "--views: '-1' is not a view index" reconstruct --checkpoint "$ckpt" "${rec[@]:0:3}" --views -1 0 --out "$d/bad.binvox"
+alone "--views: 'x' is not a view index" reconstruct --checkpoint "$ckpt" "${rec[@]:0:3}" --views x 0 --out "$d/bad.binvox"
+alone "--views: 1 given; two view indices expected" reconstruct --checkpoint "$ckpt" "${rec[@]:0:3}" --views 0 --out "$d/bad.binvox"
+alone ".*/nodir/v.binvox: cannot write \(no such directory" reconstruct --checkpoint "$ckpt" "${rec[@]:0:6}" --out "$d/nodir/v.binvox"
+alone ".*/nodir/v.png: cannot write \(no such directory" reconstruct --checkpoint "$ckpt" "${rec[@]}" --png "$d/nodir/v.png"
+alone ".*/data: cannot write \(it is a directory\)" reconstruct --checkpoint "$ckpt" "${rec[@]:0:6}" --out "$d/data"
 [ ! -e "$d/bad.binvox" ] || fail "a refused reconstruct wrote its output"
 echo "cli_infer: ok"

@@ -5,39 +5,11 @@
 # in use, changed settings on resume, a truncated checkpoint, another model's checkpoint,
 # missing views, a non-finite loss.
 set -euo pipefail
-nvs=$1
-d=$(mktemp -d)
-trap 'rm -rf "$d"' EXIT
-fail() { echo "FAIL: $*"; exit 1; }
-novalidation() { if grep -q '\[vulkan validation\]' "$1"; then cat "$1"; fail "validation message"; fi; }
-run() {  # run LOG ARGS...: nvs ARGS, its output in LOG, which must have no validation message
-  local log=$1; shift
-  "$nvs" "$@" >"$log" 2>&1 || { cat "$log"; fail "nvs $*"; }
-  novalidation "$log"
-}
-refused() {  # refused PATTERN ARGS...: nvs ARGS must fail with an error line matching PATTERN
-  local pattern=$1; shift
-  if "$nvs" "$@" >"$d/log" 2>&1; then cat "$d/log"; fail "accepted: nvs $*"; fi
-  grep -Eq "^nvs: error: $pattern" "$d/log" || { cat "$d/log"; fail "message for: nvs $*"; }
-}
+source "$(dirname "$0")/cli_lib.sh"
 steps() { grep -o '"step":[0-9]*,"epoch":[0-9]*,"loss":[^,]*' "$1"; }
 
 run "$d/log" data make --out "$d/data" --categories chair,table,car,airplane --per-category 4 --size 32
-cat >"$d/tiny.json" <<'EOF'
-{
-  "base": "small",
-  "image_size": 28,
-  "views": 3,
-  "trunk": {"stages": [{"channels": [8], "batch_norm": true, "activation": "relu", "pool": false}],
-            "head_channels": 8, "head_padding": 0, "head_pool": 3, "encoder_channels": 4},
-  "nvs_head": {"channels": 8, "fc_hidden": 16},
-  "decoder": {"channels": [16, 8, 8, 8]},
-  "fusion": {"channels": [4, 1]},
-  "refiner": {"channels": [4, 8, 8], "fc_hidden": 32},
-  "training": {"batch": 2, "epochs": 2, "log_every": 1}
-}
-EOF
-args=(--data "$d/data" --preset "$d/tiny.json")
+args=(--data "$d/data" --preset "$tiny")
 
 # Uninterrupted: two epochs, a metrics line per step and per epoch, both checkpoints.
 run "$d/log" train "${args[@]}" --out "$d/a"
