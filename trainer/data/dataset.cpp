@@ -9,6 +9,7 @@
 
 #include "engine/error.hpp"
 #include "json_file.hpp"
+#include "seeded_random.hpp"
 #include "store_format.hpp"
 #include "views.hpp"
 
@@ -33,21 +34,8 @@ Split parse_split(std::string_view name) {
   throw Error("unknown split '" + std::string(name) + "' (train, val or test expected)");
 }
 
-// FNV-1a over "category/id", then a splitmix64 finaliser: FNV alone leaves ids that differ in
-// their last character close together in the high bits. Fixed arithmetic, so the split is the
-// same on every machine and in every run.
-static uint64_t object_hash(std::string_view category, std::string_view id) {
-  uint64_t h = 0xcbf29ce484222325ull;
-  auto add = [&](unsigned char c) { h = (h ^ c) * 0x100000001b3ull; };
-  for (char c : category) add(static_cast<unsigned char>(c));
-  add('/');
-  for (char c : id) add(static_cast<unsigned char>(c));
-  h ^= h >> 30;
-  h *= 0xbf58476d1ce4e5b9ull;
-  h ^= h >> 27;
-  h *= 0x94d049bb133111ebull;
-  h ^= h >> 31;
-  return h;
+uint64_t object_hash(std::string_view category, std::string_view id) {
+  return mix64(fnv1a(id, fnv1a("/", fnv1a(category))));
 }
 
 Split split_for(std::string_view category, std::string_view id, double train, double val) {

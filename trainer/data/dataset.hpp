@@ -20,6 +20,9 @@ namespace nvs::data {
 enum class Split { Train, Val, Test };
 const char* split_name(Split s);
 Split parse_split(std::string_view name);  // "train" | "val" | "test"; throws otherwise
+// A number for an object fixed by its name, "category/id" (FNV-1a, then mix64): the same on
+// every machine and in every run.
+uint64_t object_hash(std::string_view category, std::string_view id);
 // Stable split of an object by a hash of (category, id): 70/10/20 unless told otherwise.
 Split split_for(std::string_view category, std::string_view id, double train = 0.7, double val = 0.1);
 

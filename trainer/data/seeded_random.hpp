@@ -4,6 +4,7 @@
 // (std:: distributions are implementation-defined).
 #include <cmath>
 #include <cstdint>
+#include <string_view>
 #include <initializer_list>
 
 namespace nvs::data {
@@ -13,6 +14,13 @@ constexpr uint64_t mix64(uint64_t z) {
   z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ull;
   z = (z ^ (z >> 27)) * 0x94d049bb133111ebull;
   return z ^ (z >> 31);
+}
+
+// FNV-1a over the bytes of s (64 bits): names into numbers; mix64 it before using its bits, as
+// FNV alone leaves names that differ in their last character close together in the high bits.
+constexpr uint64_t fnv1a(std::string_view s, uint64_t h = 0xcbf29ce484222325ull) {
+  for (char c : s) h = (h ^ uint8_t(c)) * 0x100000001b3ull;
+  return h;
 }
 
 // One seed from several values (seed, epoch, object, view ...); order matters.

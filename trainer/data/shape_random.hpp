@@ -22,9 +22,7 @@ class ShapeRng : public SeededRandom {
 // mixed in through a splitmix64 step, so that neighbouring indices and seeds give unrelated
 // streams. (The test of the shapes' variety was calibrated on exactly these streams.)
 inline uint64_t shape_stream(std::string_view category, uint64_t index, uint64_t seed) {
-  uint64_t h = 0xcbf29ce484222325ull;
-  for (char c : category) h = (h ^ uint8_t(c)) * 0x100000001b3ull;
-  const uint64_t a = mix64((h ^ index) + 0x9e3779b97f4a7c15ull);
+  const uint64_t a = mix64((fnv1a(category) ^ index) + 0x9e3779b97f4a7c15ull);
   return mix64((a ^ seed * 0xd1b54a32d192ed03ull) + 0x9e3779b97f4a7c15ull);
 }
 

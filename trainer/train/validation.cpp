@@ -11,11 +11,7 @@ namespace nvs::train {
 
 namespace {
 
-uint64_t name_hash(const data::ObjectEntry& e) {
-  uint64_t h = 0xcbf29ce484222325ull;  // FNV-1a over "category/id"
-  for (char c : e.category + "/" + e.id) h = (h ^ uint8_t(c)) * 0x100000001b3ull;
-  return data::mix64(h);
-}
+uint64_t name_hash(const data::ObjectEntry& e) { return data::object_hash(e.category, e.id); }
 
 }  // namespace
 
