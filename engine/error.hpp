@@ -13,6 +13,12 @@ struct Error : std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
+// The device's memory (its heap, or vkAllocateMemory) could not hold an allocation: callers
+// that can say what to change (a smaller batch) catch this one.
+struct OutOfDeviceMemory : Error {
+  using Error::Error;
+};
+
 // A Vulkan call that returned an error code; `result` lets callers tell device loss or
 // memory exhaustion from other failures.
 struct VulkanError : Error {

@@ -82,7 +82,7 @@ Allocation Allocator::allocate(const VkMemoryRequirements& req, MemoryKind kind)
   b->size = std::max(block_size_, size);
   const VkDeviceSize heap_size = mem_.memoryHeaps[heap].size;
   if (heap_used_[heap] + size > heap_size)
-    throw Error("out of device memory: asked for " + mib(size) + " with " + mib(heap_size - heap_used_[heap]) + " of " +
+    throw OutOfDeviceMemory("out of device memory: asked for " + mib(size) + " with " + mib(heap_size - heap_used_[heap]) + " of " +
                 mib(heap_size) + " available");
   if (heap_used_[heap] + b->size > heap_size) b->size = size;
   VkMemoryAllocateInfo ai{VK_STRUCTURE_TYPE_MEMORY_ALLOCATE_INFO};
@@ -90,7 +90,7 @@ Allocation Allocator::allocate(const VkMemoryRequirements& req, MemoryKind kind)
   ai.memoryTypeIndex = type;
   VkResult r = vkAllocateMemory(dev_, &ai, nullptr, &b->memory);
   if (r == VK_ERROR_OUT_OF_DEVICE_MEMORY || r == VK_ERROR_OUT_OF_HOST_MEMORY)
-    throw Error("out of device memory: vkAllocateMemory of " + mib(b->size) + " failed (" + vk_result_name(r) + ")");
+    throw OutOfDeviceMemory("out of device memory: vkAllocateMemory of " + mib(b->size) + " failed (" + vk_result_name(r) + ")");
   NVS_VK(r);
   heap_used_[heap] += b->size;
   if (mem_.memoryTypes[type].propertyFlags & VK_MEMORY_PROPERTY_HOST_VISIBLE_BIT)

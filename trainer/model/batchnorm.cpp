@@ -11,13 +11,7 @@ std::string type_name(const Shape& input) {
 }
 
 kernels::BatchNorm plan(Context& ctx, const Shape& input, kernels::Act act, float act_param, float eps, float momentum) {
-  try {
-    return kernels::BatchNorm(ctx, input, act, act_param, eps, momentum);
-  } catch (const VulkanError&) {
-    throw;
-  } catch (const Error& e) {
-    throw Error(type_name(input) + ": " + e.what());
-  }
+  return plan_for(type_name(input), [&] { return kernels::BatchNorm(ctx, input, act, act_param, eps, momentum); });
 }
 
 }  // namespace

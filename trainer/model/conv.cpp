@@ -15,13 +15,7 @@ std::string type_name(const kernels::ConvSpec& spec) {
 
 // The kernel's plan; its errors already name the shapes, so they only gain the layer's type.
 kernels::Conv plan(Context& ctx, const Shape& input, const kernels::ConvSpec& spec, int64_t out_channels) {
-  try {
-    return kernels::Conv(ctx, spec, input, out_channels);
-  } catch (const VulkanError&) {
-    throw;
-  } catch (const Error& e) {
-    throw Error(type_name(spec) + ": " + e.what());
-  }
+  return plan_for(type_name(spec), [&] { return kernels::Conv(ctx, spec, input, out_channels); });
 }
 
 Shape with_batch(Shape s, int64_t n) {

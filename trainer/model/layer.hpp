@@ -10,11 +10,27 @@
 #include <string>
 #include <vector>
 
+#include "engine/error.hpp"
 #include "engine/recorder.hpp"
 #include "engine/tensor.hpp"
 #include "kernels/activation.hpp"
 
 namespace nvs::model {
+
+// Runs a kernel's plan for a layer: its errors, which already name the shapes, gain the layer's
+// name and keep their kind (a Vulkan failure as it is, out of device memory as such).
+template <class Make>
+auto plan_for(const std::string& layer, Make&& make) -> decltype(make()) {
+  try {
+    return make();
+  } catch (const VulkanError&) {
+    throw;
+  } catch (const OutOfDeviceMemory& e) {
+    throw OutOfDeviceMemory(layer + ": " + e.what());
+  } catch (const Error& e) {
+    throw Error(layer + ": " + e.what());
+  }
+}
 
 // How a parameter or buffer starts out (Pix2Vox's initialisation, DESIGN.md section 5).
 struct Init {

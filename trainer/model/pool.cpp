@@ -13,13 +13,9 @@ std::string type_name(const Shape& input) {
 kernels::MaxPool plan(Context& ctx, const Shape& input, int kernel, int stride, int padding) {
   if (input.size() != 4 && input.size() != 5)
     throw Error("MaxPool: needs N x C x H x W or N x C x D x H x W input, got " + shape_string(input));
-  try {
+  return plan_for(type_name(input), [&] {
     return kernels::MaxPool(ctx, input, {kernel, kernel, kernel}, {stride, stride, stride}, {padding, padding, padding});
-  } catch (const VulkanError&) {
-    throw;
-  } catch (const Error& e) {
-    throw Error(type_name(input) + ": " + e.what());
-  }
+  });
 }
 
 }  // namespace

@@ -158,16 +158,12 @@ TrainResult train(Context& ctx, const TrainOptions& o, const std::atomic<bool>& 
 
   const int B = tc.batch, V = config.views;
   // A model too large for the device fails here, before any work: say what to change.
-  auto too_large = [&](const Error& e) {
-    return Error(std::string(e.what()) + " (the model at batch " + std::to_string(B) + " does not fit " + ctx.profile().name +
-                 "'s memory; a smaller --batch, or a smaller preset, may)");
-  };
   std::unique_ptr<model::NvsModel> model_holder;
   try {
     model_holder = std::make_unique<model::NvsModel>(ctx, config, B);
-  } catch (const Error& e) {
-    if (std::string(e.what()).find("out of device memory") == std::string::npos) throw;
-    throw too_large(e);
+  } catch (const OutOfDeviceMemory& e) {
+    throw Error(std::string(e.what()) + " (the model at batch " + std::to_string(B) + " does not fit " + ctx.profile().name +
+                "'s memory; a smaller --batch, or a smaller preset, may)");
   }
   model::NvsModel& net = *model_holder;
   const size_t frozen = model::freeze_trunk(net.parameters(), frozen_modules);
