@@ -6,6 +6,7 @@
 #   novalidation LOG          fail if LOG holds a validation-layer message
 #   run LOG ARGS...           nvs ARGS must succeed, its output in LOG, validation-clean
 #   refused PATTERN ARGS...   nvs ARGS must exit 1 with an error line matching PATTERN (in $d/log)
+#   tensor FILE NAME          the bytes of tensor NAME of safetensors FILE, as hex
 nvs=$1
 d=$(mktemp -d)
 trap 'rm -rf "$d"' EXIT
@@ -24,4 +25,12 @@ refused() {
   [ "$status" = 1 ] || { cat "$d/log"; fail "exit status $status for: nvs $*"; }
   novalidation "$d/log"
   grep -Eq "^nvs: error: $pattern" "$d/log" || { cat "$d/log"; fail "message for: nvs $*"; }
+}
+tensor() {
+  local n header offsets
+  n=$(od -An -t u8 -N8 "$1" | tr -d ' ')
+  header=$(head -c $((8 + n)) "$1" | tail -c +9)
+  offsets=$(grep -o "\"$2\":{[^}]*}" <<<"$header" | grep -o 'data_offsets":\[[0-9]*,[0-9]*' | grep -o '[0-9]*,[0-9]*') ||
+    fail "$1 has no tensor $2"
+  tail -c +$((8 + n + ${offsets%,*} + 1)) "$1" | head -c $((${offsets#*,} - ${offsets%,*})) | od -An -tx1 -v
 }

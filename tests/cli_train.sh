@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # `nvs train` as a user runs it, on a tiny generated dataset and a tiny config of the small
 # preset's structure: the run directory, a resumed run equal to an uninterrupted one (the same
-# checkpoint bytes, the same metrics lines), Ctrl-C, and the refusals: a run directory already
+# checkpoint bytes, the same metrics lines), Ctrl-C, a warm start from a pix2vox run, and the
+# refusals: a run directory already
 # in use, changed settings on resume, a truncated checkpoint, another model's checkpoint,
 # missing views, a non-finite loss.
 set -euo pipefail
@@ -55,6 +56,22 @@ refused ".*/t/last.safetensors: " train "${args[@]}" --out "$d/t" --resume
 # the tensor, and writes no checkpoint of that state.
 refused "step 1: .*non-finite.*; stopped; no checkpoint was written" train "${args[@]}" --out "$d/n" --lr 1e38 --checkpoint-every 1
 [ ! -e "$d/n/last.safetensors" ] || fail "a non-finite state was saved"
+
+# Warm start: the reconstructor from a pix2vox run, NVS-Net from its initialisation. At a
+# learning rate too small to move a weight, a step later the run's tensors are still those.
+sed 's/"base": "small",/"base": "small", "mode": "pix2vox",/' "$tiny" >"$d/pix2vox.json"
+run "$d/log" train --data "$d/data" --preset "$d/pix2vox.json" --out "$d/p" --epochs 1
+run "$d/log" train "${args[@]}" --out "$d/w" --warm-start "$d/p/last.safetensors" --lr 1e-30 --max-steps 1
+grep -q "warm start: [0-9]* reconstructor tensors from .*/p/last.safetensors" "$d/log" || { cat "$d/log"; fail "warm start line"; }
+run "$d/log" train "${args[@]}" --out "$d/f" --lr 1e-30 --max-steps 1
+for t in encoder.vgg.0.weight decoder.layer1.0.weight merger.layer1.0.weight refiner.layer1.0.weight; do
+  [ "$(tensor "$d/w/last.safetensors" $t)" = "$(tensor "$d/p/last.safetensors" $t)" ] || fail "warm start: $t is not the pix2vox run's"
+done
+[ "$(tensor "$d/w/last.safetensors" nvs_net.layer1.0.weight)" = "$(tensor "$d/f/last.safetensors" nvs_net.layer1.0.weight)" ] ||
+  fail "warm start: NVS-Net is not the fresh initialisation"
+sed 's/"fusion": {"channels": \[4, 1\]}/"fusion": {"channels": [2, 1]}/' "$tiny" >"$d/other.json"
+refused ".*/p/last.safetensors: made for another model: 'fusion.channels" train --data "$d/data" --preset "$d/other.json" --out "$d/o" --warm-start "$d/p/last.safetensors"
+refused "--warm-start .*: a resumed run keeps the weights" train "${args[@]}" --out "$d/w" --resume --warm-start "$d/p/last.safetensors"
 
 # Missing views: a view's image removed is an error naming it.
 victim=$(ls -d "$d"/data/chair/* | head -1)

@@ -40,6 +40,10 @@ void add_train(CLI::App& app, Common& common) {
                   "A new run's trunk from a VGG converted by scripts/convert_vgg16.py, its first training.frozen_trunk_layers "
                   "modules frozen (default: from scratch, nothing frozen)")
       ->check(CLI::ExistingFile);
+  cmd->add_option("--warm-start", o->warm_start,
+                  "A new run's reconstructor (all but NVS-Net) from another run's checkpoint of the same model, e.g. a pix2vox "
+                  "run's best.safetensors")
+      ->check(CLI::ExistingFile);
   cmd->add_option("--checkpoint-every", o->checkpoint_every, "Steps between checkpoints (also at every epoch's end)")
       ->default_val(50)
       ->check(CLI::NonNegativeNumber);

@@ -23,9 +23,9 @@ NextViewNet::NextViewNet(Context& ctx, const ModelConfig& c, int batch)
       head_(ctx, encoder_.output_shape(), c.nvs_head.channels, c.nvs_head.fc_hidden, c.views),
       p_(Tensor::empty(ctx, {N_, c.views})) {
   encoder_.collect("encoder.", params_, buffers_);
-  head_.collect("nvs_net.", params_, buffers_);
+  head_.collect(kNvsNetPrefix, params_, buffers_);
   encoder_.collect_counters("encoder.", counters_);
-  head_.collect_counters("nvs_net.", counters_);
+  head_.collect_counters(kNvsNetPrefix, counters_);
   encoder_.set_training(false);
   head_.set_training(false);
 }

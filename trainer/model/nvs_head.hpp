@@ -10,6 +10,9 @@
 
 namespace nvs::model {
 
+// NVS-Net's prefix among the model's state_dict keys (NvsModel, NextViewNet).
+inline constexpr const char* kNvsNetPrefix = "nvs_net.";
+
 class NvsHead : public Composite {
  public:
   // input: B x C x 8 x 8.

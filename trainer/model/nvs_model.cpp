@@ -47,12 +47,12 @@ NvsModel::NvsModel(Context& ctx, const ModelConfig& c, int batch)
   dv_ = Tensor::empty(ctx, {B_, V_, S_});
   loss_ = Tensor::empty(ctx, {1});
   encoder_.collect("encoder.", params_, buffers_);
-  if (head_) head_->collect("nvs_net.", params_, buffers_);
+  if (head_) head_->collect(kNvsNetPrefix, params_, buffers_);
   decoder_.collect("decoder.", params_, buffers_);
   scores_.collect("merger.", params_, buffers_);
   refiner_.collect("refiner.", params_, buffers_);
   encoder_.collect_counters("encoder.", counters_);
-  if (head_) head_->collect_counters("nvs_net.", counters_);
+  if (head_) head_->collect_counters(kNvsNetPrefix, counters_);
   decoder_.collect_counters("decoder.", counters_);
   scores_.collect_counters("merger.", counters_);
   refiner_.collect_counters("refiner.", counters_);

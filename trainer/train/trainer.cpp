@@ -105,6 +105,12 @@ TrainResult train(Context& ctx, const TrainOptions& o, const std::atomic<bool>& 
   if (o.resume && !o.init_trunk.empty())
     throw Error("--init-trunk " + o.init_trunk.string() + ": a resumed run keeps the trunk it trained (" + last.string() +
                 "); --init-trunk starts a new run");
+  if (o.resume && !o.warm_start.empty())
+    throw Error("--warm-start " + o.warm_start.string() + ": a resumed run keeps the weights it trained (" + last.string() +
+                "); --warm-start starts a new run");
+  if (!o.init_trunk.empty() && !o.warm_start.empty())
+    throw Error("--warm-start " + o.warm_start.string() + ": holds a trunk already; --init-trunk " + o.init_trunk.string() +
+                " would be overwritten");
   if (o.resume) {
     if (!fs::exists(last, ec)) throw Error(last.string() + ": nothing to resume (no such file)");
     resumed = model::load_checkpoint(last);
@@ -139,6 +145,7 @@ TrainResult train(Context& ctx, const TrainOptions& o, const std::atomic<bool>& 
   // so that its optimizer covers the parameters whose moments the checkpoint holds.
   std::string init_trunk = o.init_trunk.empty() ? std::string() : fs::absolute(o.init_trunk).string();
   int frozen_modules = o.init_trunk.empty() ? 0 : tc.frozen_trunk_layers;
+  std::string warm_start = o.warm_start.empty() ? std::string() : fs::absolute(o.warm_start).string();
   if (resumed) {
     const nlohmann::json& t = resumed->info.trainer;
     step = resumed->info.step, epoch = resumed->info.epoch;
@@ -151,6 +158,7 @@ TrainResult train(Context& ctx, const TrainOptions& o, const std::atomic<bool>& 
       epoch_steps = t.at("epoch_steps").get<int64_t>();
       init_trunk = t.at("init_trunk").get<std::string>();
       frozen_modules = t.at("frozen_trunk_layers").get<int>();
+      warm_start = t.value("warm_start", std::string());
     } catch (const nlohmann::json::exception&) {
       throw Error(last.string() + ": its trainer metadata is missing or malformed (not written by nvs train)");
     }
@@ -191,6 +199,22 @@ TrainResult train(Context& ctx, const TrainOptions& o, const std::atomic<bool>& 
     std::fprintf(stderr, "nvs train: pretrained trunk %s%s; its first %d modules frozen (%zu parameter tensors)\n", init_trunk.c_str(),
                  loaded.c_str(), frozen_modules, frozen);
   }
+  if (!o.warm_start.empty() && !resumed) {
+    const model::Checkpoint from = model::load_checkpoint(o.warm_start);
+    model::TrainingState part;  // the reconstructor: all but NVS-Net
+    auto reconstructor = [](const auto& list) {
+      std::remove_cvref_t<decltype(list)> kept;
+      for (auto* t : list)
+        if (t->name.rfind(model::kNvsNetPrefix, 0) != 0) kept.push_back(t);
+      return kept;
+    };
+    part.params = reconstructor(net.parameters()), part.buffers = reconstructor(net.buffers());
+    part.counters = reconstructor(net.counters());
+    model::restore_checkpoint(from, part, config, /*part=*/true);
+    std::fprintf(stderr, "nvs train: warm start: %zu reconstructor tensors from %s (its step %lld); NVS-Net from its initialisation\n",
+                 part.params.size() + part.buffers.size() + part.counters.size(), warm_start.c_str(),
+                 static_cast<long long>(from.info.step));
+  }
   MetricsLog metrics(o.out / "metrics.jsonl", metrics_lines);
 
   data::BatchOptions train_opts;
@@ -215,7 +239,8 @@ TrainResult train(Context& ctx, const TrainOptions& o, const std::atomic<bool>& 
   auto save = [&](const fs::path& path) {
     nlohmann::json t{{"batch", batch_in_epoch},         {"metrics_lines", metrics.lines()}, {"best_val_iou", best_iou},
                      {"best_epoch", best_epoch},        {"epoch_loss_sum", epoch_loss_sum}, {"epoch_steps", epoch_steps},
-                     {"init_trunk", init_trunk},        {"frozen_trunk_layers", frozen_modules}};
+                     {"init_trunk", init_trunk},        {"frozen_trunk_layers", frozen_modules},
+                     {"warm_start", warm_start}};
     try {
       model::save_checkpoint(path, state, {step, epoch, config, t}, /*finite_only=*/true);
     } catch (const Error& e) {

@@ -33,6 +33,12 @@ struct TrainOptions {
   // its first training.frozen_trunk_layers modules then frozen; empty: the trunk trains from scratch,
   // nothing frozen. Recorded in the checkpoints' trainer metadata, so that --resume freezes the same.
   std::filesystem::path init_trunk;
+  // A new run's reconstructor (every tensor but NVS-Net's, nvs_net.*) from another run's
+  // checkpoint of the same model but for its mode, typically a pix2vox run: NVS-Net then learns
+  // against a reconstructor that already tells the views apart, instead of both starting from
+  // nothing (from scratch the head settles on one view for every image before the
+  // reconstructor's pairs differ; README "What training achieves"). Adam starts afresh.
+  std::filesystem::path warm_start;
   int checkpoint_every = 50;  // steps between writes of last.safetensors (and at every epoch's end)
   int64_t max_steps = 0;      // stop, saved and resumable, once the run has made this many steps; 0: none
   int threads = 2;            // image decoding and augmentation
