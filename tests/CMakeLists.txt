@@ -14,8 +14,9 @@ add_executable(nvs-tests
   data_render_test.cpp data_store_test.cpp data_silhouette_test.cpp data_device_batches_test.cpp  # data: views, renderer, store, device batches
   model_layers_test.cpp model_modules_test.cpp model_step_test.cpp model_whole_test.cpp  # model: layers, modules, training step, the whole model vs PyTorch
   model_config_test.cpp model_checkpoint_test.cpp model_pretrained_test.cpp  # model: config, checkpoints, a pretrained trunk
+  eval_summary_test.cpp  # eval: selectors, intervals, summary
 )
-target_link_libraries(nvs-tests PRIVATE nvs_data nvs_model nvs_kernels Catch2::Catch2 nvs_warnings)
+target_link_libraries(nvs-tests PRIVATE nvs_eval nvs_data nvs_model nvs_kernels Catch2::Catch2 nvs_warnings)
 target_compile_definitions(nvs-tests PRIVATE NVS_REFERENCE_DIR="${CMAKE_SOURCE_DIR}/tests/reference")
 
 # Every test runs on the chosen device (lavapipe here and in CI) with the Khronos validation
@@ -47,7 +48,8 @@ add_test(NAME cli.unwritable_cache_dir COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli_u
 add_test(NAME cli.data_make COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli_data_make.sh $<TARGET_FILE:nvs>)
 add_test(NAME cli.train COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli_train.sh $<TARGET_FILE:nvs>)
 add_test(NAME cli.infer COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli_infer.sh $<TARGET_FILE:nvs>)
+add_test(NAME cli.eval COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli_eval.sh $<TARGET_FILE:nvs>)
 add_test(NAME bench.json COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/bench_json.sh $<TARGET_FILE:nvs-bench>)
 set_tests_properties(cli.devices_json cli.unknown_device cli.unknown_device_index cli.unknown_flag cli.tensor_over_limit
-  cli.selftest_then_cache_hits cli.unwritable_cache_dir cli.data_make cli.train cli.infer bench.json
+  cli.selftest_then_cache_hits cli.unwritable_cache_dir cli.data_make cli.train cli.infer cli.eval bench.json
   PROPERTIES ENVIRONMENT "${NVS_TEST_ENV}" FIXTURES_REQUIRED shader_cache)

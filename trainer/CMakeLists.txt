@@ -2,5 +2,6 @@
 add_subdirectory(data)
 add_subdirectory(model)
 add_subdirectory(train)
-add_executable(nvs main.cpp commands/devices.cpp commands/selftest.cpp commands/data.cpp commands/train.cpp commands/infer.cpp)
-target_link_libraries(nvs PRIVATE nvs_train nvs_data nvs_kernels CLI11::CLI11 nlohmann_json::nlohmann_json nvs_warnings)
+add_subdirectory(eval)
+add_executable(nvs main.cpp commands/devices.cpp commands/selftest.cpp commands/data.cpp commands/train.cpp commands/infer.cpp commands/eval.cpp)
+target_link_libraries(nvs PRIVATE nvs_eval nvs_train nvs_data nvs_kernels CLI11::CLI11 nlohmann_json::nlohmann_json nvs_warnings)

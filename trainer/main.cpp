@@ -17,6 +17,7 @@ int main(int argc, char** argv) {
   nvs::cli::add_train(app, common);
   nvs::cli::add_select(app, common);
   nvs::cli::add_reconstruct(app, common);
+  nvs::cli::add_eval(app, common);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

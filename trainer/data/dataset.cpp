@@ -73,6 +73,17 @@ std::vector<const ObjectEntry*> Dataset::split(Split s) const {
   return out;
 }
 
+std::vector<ObjectEntry> Dataset::split_with_views(Split s, int views) const {
+  std::vector<ObjectEntry> out;
+  for (const ObjectEntry* e : split(s)) {
+    ObjectEntry o = *e;
+    o.images.resize(size_t(views));
+    o.views.resize(size_t(views));
+    out.push_back(std::move(o));
+  }
+  return out;
+}
+
 Dataset Dataset::open(const fs::path& root) {
   std::error_code ec;
   if (fs::is_directory(root, ec)) {

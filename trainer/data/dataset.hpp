@@ -56,6 +56,9 @@ class Dataset {
   int image_size() const { return image_size_; }  // 0 when images differ in size (Pix3D)
   const std::vector<ObjectEntry>& objects() const { return objects_; }
   std::vector<const ObjectEntry*> split(Split s) const;
+  // The split's objects with their first `views` views only: a model's view set is the first
+  // entries of the view table (views.hpp), whichever set the dataset was made with.
+  std::vector<ObjectEntry> split_with_views(Split s, int views) const;
 
  private:
   std::string layout_;

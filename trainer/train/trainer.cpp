@@ -61,19 +61,6 @@ ModelConfig resolve_config(Context& ctx, const TrainOptions& o, const model::Che
   return model::from_json(model::to_json(c), "the command line's settings");
 }
 
-// The objects of a split with their first `views` views: the model's view set is the first
-// entries of the view table (trainer/data/views.hpp), whichever set the dataset was made with.
-std::vector<data::ObjectEntry> with_views(const data::Dataset& ds, data::Split split, int views) {
-  std::vector<data::ObjectEntry> out;
-  for (const data::ObjectEntry* e : ds.split(split)) {
-    data::ObjectEntry o = *e;
-    o.images.resize(size_t(views));
-    o.views.resize(size_t(views));
-    out.push_back(std::move(o));
-  }
-  return out;
-}
-
 std::vector<const data::ObjectEntry*> pointers(const std::vector<data::ObjectEntry>& v) {
   std::vector<const data::ObjectEntry*> out;
   for (const auto& e : v) out.push_back(&e);
@@ -125,8 +112,8 @@ TrainResult train(Context& ctx, const TrainOptions& o, const std::atomic<bool>& 
   if (dataset.view_count() < config.views)
     throw Error(o.data.string() + ": objects have " + std::to_string(dataset.view_count()) + " views; the model needs " +
                 std::to_string(config.views) + " (the first entries of the view table)");
-  const std::vector<data::ObjectEntry> train_objects = with_views(dataset, data::Split::Train, config.views);
-  const std::vector<data::ObjectEntry> val_objects = with_views(dataset, data::Split::Val, config.views);
+  const std::vector<data::ObjectEntry> train_objects = dataset.split_with_views(data::Split::Train, config.views);
+  const std::vector<data::ObjectEntry> val_objects = dataset.split_with_views(data::Split::Val, config.views);
   if (int64_t(train_objects.size()) < tc.batch)
     throw Error(o.data.string() + ": " + std::to_string(train_objects.size()) + " training objects, fewer than one batch of " +
                 std::to_string(tc.batch));

@@ -1,0 +1,212 @@
+#include "summary.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <map>
+#include <numeric>
+
+#include "engine/error.hpp"
+#include "trainer/data/dataset.hpp"
+#include "trainer/data/seeded_random.hpp"
+
+namespace nvs::eval {
+
+namespace {
+
+constexpr std::string_view kRankPrefix = "rank-";
+
+std::string threshold_key(size_t t) {
+  char key[8];
+  std::snprintf(key, sizeof key, "%.1f", double(kThresholds[t]));
+  return key;
+}
+
+double mean(std::span<const double> v) { return v.empty() ? 0.0 : std::accumulate(v.begin(), v.end(), 0.0) / double(v.size()); }
+
+}  // namespace
+
+std::vector<std::string> method_names(int views, bool pix2vox) {
+  std::vector<std::string> m{"3d-nvs", "random", "farthest", "single-view", "oracle"};
+  if (pix2vox) m.push_back("pix2vox-fixed");
+  for (int k = 2; k <= views; ++k) m.push_back(std::string(kRankPrefix) + std::to_string(k));
+  return m;
+}
+
+std::vector<int> ranking(std::span<const float> p) {
+  std::vector<int> r(p.size());
+  std::iota(r.begin(), r.end(), 0);
+  std::stable_sort(r.begin(), r.end(), [&](int a, int b) { return p[size_t(a)] > p[size_t(b)]; });
+  return r;
+}
+
+int farthest_view(int base, std::span<const data::View> views) {
+  const glm::vec3 from = data::camera_position(views[size_t(base)], 1.0f);
+  int best = -1;
+  float lowest = 2.0f;
+  for (size_t i = 0; i < views.size(); ++i) {
+    const float c = glm::dot(from, data::camera_position(views[i], 1.0f));
+    if (int(i) != base && c < lowest - 1e-6f) lowest = c, best = int(i);
+  }
+  return best;
+}
+
+int fixed_partner(std::string_view category, std::string_view id, int base, int views) {
+  const uint64_t h = data::mix_seed({data::object_hash(category, id), uint64_t(base)});
+  return (base + 1 + int(h % uint64_t(views - 1))) % views;
+}
+
+int chosen_view(std::string_view method, const BaseRecord& r, size_t t, std::span<const data::View> views) {
+  if (method == "3d-nvs") return ranking(r.p).front();
+  if (method == "farthest") return farthest_view(r.base, views);
+  if (method == "single-view") return r.base;
+  if (method == "oracle") {
+    int best = 0;
+    for (size_t i = 1; i < r.iou.size(); ++i)
+      if (r.iou[i][t] > r.iou[size_t(best)][t]) best = int(i);
+    return best;
+  }
+  if (method.substr(0, kRankPrefix.size()) == kRankPrefix) {
+    const int k = std::stoi(std::string(method.substr(kRankPrefix.size())));
+    if (k < 1 || size_t(k) > r.p.size()) throw Error("eval: no " + std::string(method) + " among " + std::to_string(r.p.size()) + " views");
+    return ranking(r.p)[size_t(k - 1)];
+  }
+  throw Error("eval: '" + std::string(method) + "' picks no single view");
+}
+
+double method_iou(std::string_view method, const BaseRecord& r, size_t t, std::span<const data::View> views) {
+  if (method == "random") {
+    double sum = 0;
+    for (size_t i = 0; i < r.iou.size(); ++i)
+      if (int(i) != r.base) sum += r.iou[i][t];
+    return sum / double(r.iou.size() - 1);
+  }
+  if (method == "pix2vox-fixed") {
+    if (!r.fixed) throw Error("eval: no pix2vox-fixed reconstruction in the records");
+    return (*r.fixed)[t];
+  }
+  return r.iou[size_t(chosen_view(method, r, t, views))][t];
+}
+
+Interval bootstrap_mean(std::span<const double> values, std::span<const int> strata, int resamples, uint64_t seed) {
+  Interval out;
+  out.mean = mean(values);
+  if (values.empty()) return out;
+  std::map<int, std::vector<double>> groups;
+  for (size_t i = 0; i < values.size(); ++i) groups[strata[i]].push_back(values[i]);
+  data::SeededRandom draw(seed);
+  std::vector<double> means(size_t(std::max(1, resamples)));
+  for (double& m : means) {
+    double sum = 0;
+    for (const auto& [s, g] : groups)
+      for (size_t j = 0; j < g.size(); ++j) sum += g[draw.below(g.size())];
+    m = sum / double(values.size());
+  }
+  std::sort(means.begin(), means.end());
+  // Percentiles by linear interpolation between order statistics (numpy's default).
+  auto percentile = [&](double q) {
+    const double x = q * double(means.size() - 1);
+    const size_t i = size_t(std::floor(x));
+    const size_t j = std::min(i + 1, means.size() - 1);
+    return means[i] + (x - double(i)) * (means[j] - means[i]);
+  };
+  out.lo = percentile(0.025), out.hi = percentile(0.975);
+  return out;
+}
+
+nlohmann::ordered_json summarize(const std::vector<ObjectRecord>& records, std::span<const data::View> views, const SummaryOptions& o) {
+  if (records.empty()) throw Error("eval: the " + o.split + " split has no objects");
+  const int V = int(views.size());
+  const std::vector<std::string> methods = method_names(V, o.pix2vox);
+  std::vector<std::string> categories;
+  for (const ObjectRecord& r : records) {
+    if (r.bases.empty()) throw Error("eval: object " + r.category + "/" + r.id + " has no base view evaluated");
+    categories.push_back(r.category);
+  }
+  std::sort(categories.begin(), categories.end());
+  categories.erase(std::unique(categories.begin(), categories.end()), categories.end());
+  std::vector<int> stratum;
+  for (const ObjectRecord& r : records)
+    stratum.push_back(int(std::lower_bound(categories.begin(), categories.end(), r.category) - categories.begin()));
+
+  // An object's value of f: the mean over its base records.
+  auto per_object = [&](auto f) {
+    std::vector<double> v;
+    for (const ObjectRecord& r : records) {
+      double sum = 0;
+      for (const BaseRecord& b : r.bases) sum += f(b);
+      v.push_back(sum / double(r.bases.size()));
+    }
+    return v;
+  };
+  auto interval_json = [](const Interval& i) { return nlohmann::ordered_json{i.lo, i.hi}; };
+
+  size_t bases = 0;
+  for (const ObjectRecord& r : records) bases += r.bases.size();
+  nlohmann::ordered_json j{{"split", o.split},
+                           {"objects", records.size()},
+                           {"bases", bases},
+                           {"threshold", kThresholds[o.threshold]},
+                           {"methods", nlohmann::ordered_json::object()}};
+  for (size_t m = 0; m < methods.size(); ++m) {
+    const std::string& name = methods[m];
+    const uint64_t seed = data::mix_seed({o.seed, m});
+    const std::vector<double> v = per_object([&](const BaseRecord& b) { return method_iou(name, b, o.threshold, views); });
+    const Interval all = bootstrap_mean(v, stratum, o.resamples, seed);
+    nlohmann::ordered_json by_t = nlohmann::ordered_json::object();
+    for (size_t t = 0; t < kThresholds.size(); ++t)
+      by_t[threshold_key(t)] = mean(per_object([&](const BaseRecord& b) { return method_iou(name, b, t, views); }));
+    nlohmann::ordered_json cats = nlohmann::ordered_json::object();
+    for (size_t c = 0; c < categories.size(); ++c) {
+      std::vector<double> in;
+      for (size_t i = 0; i < v.size(); ++i)
+        if (stratum[i] == int(c)) in.push_back(v[i]);
+      const Interval ci = bootstrap_mean(in, std::vector<int>(in.size(), 0), o.resamples, data::mix_seed({seed, c + 1}));
+      cats[categories[c]] = {{"iou", ci.mean}, {"ci95", interval_json(ci)}, {"objects", in.size()}};
+    }
+    j["methods"][name] = {{"overall", {{"iou", all.mean}, {"ci95", interval_json(all)}, {"iou_by_threshold", by_t}}},
+                          {"categories", cats}};
+  }
+
+  nlohmann::ordered_json curve = nlohmann::ordered_json::array();
+  for (int k = 0; k < V; ++k)
+    curve.push_back(mean(per_object([&](const BaseRecord& b) { return b.iou[size_t(ranking(b.p)[size_t(k)])][o.threshold]; })));
+  j["rank_curve"] = curve;
+  j["selection_accuracy"] = mean(per_object([&](const BaseRecord& b) {
+    const int choice = chosen_view("3d-nvs", b, o.threshold, views);
+    return b.iou[size_t(choice)][o.threshold] >= b.iou[size_t(chosen_view("oracle", b, o.threshold, views))][o.threshold] ? 1.0 : 0.0;
+  }));
+  j["regret"] = mean(per_object([&](const BaseRecord& b) {
+    return method_iou("oracle", b, o.threshold, views) - method_iou("3d-nvs", b, o.threshold, views);
+  }));
+  nlohmann::ordered_json choice = nlohmann::ordered_json::object(), by_base = nlohmann::ordered_json::object();
+  for (const std::string& c : categories) {
+    std::vector<int64_t> counts(size_t(V), 0);
+    std::vector<std::vector<int64_t>> counts_by_base(size_t(V), std::vector<int64_t>(size_t(V), 0));
+    for (const ObjectRecord& r : records)
+      if (r.category == c)
+        for (const BaseRecord& b : r.bases) {
+          const int v = chosen_view("3d-nvs", b, o.threshold, views);
+          ++counts[size_t(v)], ++counts_by_base[size_t(b.base)][size_t(v)];
+        }
+    choice[c] = counts, by_base[c] = counts_by_base;
+  }
+  j["view_choice"] = choice;
+  j["view_choice_by_base"] = by_base;
+  return j;
+}
+
+size_t best_threshold(const std::vector<ObjectRecord>& records) {
+  size_t best = 0;
+  double best_iou = -1;
+  for (size_t t = 0; t < kThresholds.size(); ++t) {
+    double sum = 0;
+    size_t n = 0;
+    for (const ObjectRecord& r : records)
+      for (const BaseRecord& b : r.bases) sum += b.iou[size_t(ranking(b.p).front())][t], ++n;
+    const double m = n ? sum / double(n) : 0.0;
+    if (m > best_iou + 1e-12) best_iou = m, best = t;
+  }
+  return best;
+}
+
+}  // namespace nvs::eval
