@@ -69,6 +69,7 @@ struct RegridPush {  // shaders/regrid.comp
   int32_t len, cs, channels, batch;
   int32_t s[3], g[3], pad[3], extent[3];
   int32_t src_off, dst_off;
+  int32_t samples, unused;
   FastDivisor div_cs, div_gx, div_gy, div_gz, div_batch;
 };
 struct ConvPush {  // shaders/gemm_push.glsl with IMPLICIT
@@ -79,22 +80,33 @@ struct ConvPush {  // shaders/gemm_push.glsl with IMPLICIT
   int32_t g3, g2, g1;
   int32_t mul[3], add[3], lim[3];
   int32_t om, ob, oz, oy, ox;
+  int32_t batch;
 };
 
 // One layout of an NCDHW tensor for the GEMM: zero-padded by `pad` in front, split into
-// `s` phases per axis, on a grid `g`; channel-major with the batch inside.
+// `s` phases per axis, on a grid `g`; channel-major with the batch inside. For the texel
+// variant, either interleaved (four samples side by side at each grid point: every tap starts
+// on a whole texel) or in four shifted copies (a tap starts anywhere); see interleaves().
 struct Layout {
   Axes s{1, 1, 1}, g{1, 1, 1}, pad{0, 0, 0}, extent{1, 1, 1};
   int64_t channels = 0, batch = 0, cs = 0, len = 0;
-  bool shift4 = false;
+  bool shift4 = false, interleave = false;
   int64_t g3() const { return prod(g); }
+  int64_t slots() const { return interleave ? round4(batch) : batch; }  // samples, padding included
   int64_t floats() const { return shift4 ? 4 * len : len; }
   // Element offset of phase `ph` and grid offset t (per axis) in channel c.
   int64_t offset(int64_t c, const Axes& ph, const Axes& t) const {
     const int64_t phase = (ph[0] * s[1] + ph[1]) * s[2] + ph[2];
-    return c * cs + phase * batch * g3() + (t[0] * g[1] + t[1]) * g[2] + t[2];
+    return c * cs + phase * slots() * g3() + (interleave ? 4 : 1) * ((t[0] * g[1] + t[1]) * g[2] + t[2]);
   }
 };
+
+// Whether the texel variant interleaves a batch: one layout pass writing each element once,
+// instead of four shifted copies (on lavapipe that pass cost as much as a third of a training
+// step), bought with the padding of the batch to a multiple of 4, whose columns are computed
+// and dropped: worth it when the padding is at most an eighth of the batch (22 = 2 objects x 11
+// views or pairs: 2 padding columns).
+bool interleaves(int64_t batch) { return batch >= 4 && (round4(batch) - batch) * 8 <= batch; }
 
 // A GEMM of the implicit core: M x K weights (gathered into A, row length lda), B read at
 // table row starts, C through the grid map (or dense, split over K).
@@ -105,7 +117,7 @@ struct Pass {
   // identity (stored M x K) or its transpose (stored K x M, read with TRANS_A): no gather.
   enum class ASource { Gather, Weight, WeightTransposed } a_source = ASource::Gather;
   std::vector<int32_t> b_start;  // row (column with trans_b) starts of op(B), in elements
-  bool trans_b = false, grid = true;
+  bool trans_b = false, grid = true, interleaved = false;
   int64_t split = 1, k_chunk = 0;
   ConvPush push{};
   Tensor a_index_t, b_start_t;
@@ -169,14 +181,16 @@ void Conv::Impl::plan() {
   // Forward: out[o] = sum_k w[k] x[s o - p + d k]. With x padded by p and split by phase,
   // element s o + d k is phase (d k) % s at grid point o + (d k) / s.
   Layout& X = x_layout;
-  X.s = G.s, X.pad = G.p, X.extent = G.in, X.channels = G.cin, X.batch = G.batch, X.shift4 = texel();
+  const bool interleave = texel() && interleaves(G.batch);
+  X.s = G.s, X.pad = G.p, X.extent = G.in, X.channels = G.cin, X.batch = G.batch;
+  X.interleave = interleave, X.shift4 = texel() && !interleave;
   for (int a = 0; a < 3; ++a) X.g[a] = (G.in[a] + 2 * G.p[a] + G.s[a] - 1) / G.s[a];
-  X.cs = prod(X.s) * X.batch * X.g3();
+  X.cs = prod(X.s) * X.slots() * X.g3();
   Axes tmax{};
   for (int a = 0; a < 3; ++a) tmax[a] = G.d[a] * (G.k[a] - 1) / G.s[a];
   X.len = round4(G.cin * X.cs + X.offset(0, {}, tmax) + 4);
 
-  fwd.M = G.cout, fwd.K = G.cin * taps, fwd.N = G.batch * X.g3(), fwd.lda = round4(fwd.K);
+  fwd.M = G.cout, fwd.K = G.cin * taps, fwd.N = X.slots() * X.g3(), fwd.lda = round4(fwd.K), fwd.interleaved = interleave;
   fwd.a_index.assign(size_t(fwd.M * fwd.lda), -1);
   for (int64_t m = 0; m < fwd.M; ++m)
     for (int64_t k = 0; k < fwd.K; ++k) fwd.a_index[size_t(m * fwd.lda + k)] = int32_t(m * fwd.K + k);
@@ -189,7 +203,7 @@ void Conv::Impl::plan() {
   fwd.push.g3 = int32_t(X.g3()), fwd.push.g2 = int32_t(X.g[1] * X.g[2]), fwd.push.g1 = int32_t(X.g[2]);
   for (int a = 0; a < 3; ++a) fwd.push.mul[a] = 1, fwd.push.add[a] = 0, fwd.push.lim[a] = int32_t(G.out[a]);
   fwd.push.om = int32_t(prod(G.out)), fwd.push.ob = int32_t(G.cout * prod(G.out));
-  fwd.push.oz = int32_t(G.out[1] * G.out[2]), fwd.push.oy = int32_t(G.out[2]), fwd.push.ox = 1;
+  fwd.push.oz = int32_t(G.out[1] * G.out[2]), fwd.push.oy = int32_t(G.out[2]), fwd.push.ox = 1, fwd.push.batch = int32_t(G.batch);
   wgt.b_start = fwd.b_start;  // the weight pass reads x at the same offsets (below)
   finish(fwd, X);
 
@@ -197,9 +211,10 @@ void Conv::Impl::plan() {
   // taps with (d k) % s == r contribute gy[j - t_k], j = (i + p) / s, t_k = (d k - r) / s:
   // a stride-1 correlation of gy padded by max t_k in front, one per phase.
   Layout& Y = gy_phase_layout;
-  Y.pad = tmax, Y.extent = G.out, Y.channels = G.cout, Y.batch = G.batch, Y.shift4 = texel();
+  Y.pad = tmax, Y.extent = G.out, Y.channels = G.cout, Y.batch = G.batch;
+  Y.interleave = interleave, Y.shift4 = texel() && !interleave;
   for (int a = 0; a < 3; ++a) Y.g[a] = std::max(G.out[a], (G.in[a] - 1 + G.p[a]) / G.s[a] + 1) + tmax[a];
-  Y.cs = Y.batch * Y.g3();
+  Y.cs = Y.slots() * Y.g3();
   Y.len = round4(G.cout * Y.cs + Y.offset(0, {}, tmax) + 4);
   const int64_t phases = prod(G.s);
   for (int64_t r = 0; r < phases; ++r) {
@@ -216,7 +231,8 @@ void Conv::Impl::plan() {
       continue;
     }
     Pass pass;
-    pass.M = G.cin, pass.K = G.cout * int64_t(ktaps.size()), pass.N = G.batch * Y.g3(), pass.lda = round4(pass.K);
+    pass.M = G.cin, pass.K = G.cout * int64_t(ktaps.size()), pass.N = Y.slots() * Y.g3(), pass.lda = round4(pass.K);
+    pass.interleaved = interleave;
     pass.a_index.assign(size_t(pass.M * pass.lda), -1);
     for (int64_t ci = 0; ci < G.cin; ++ci)
       for (int64_t co = 0; co < G.cout; ++co)
@@ -232,7 +248,7 @@ void Conv::Impl::plan() {
     for (int a = 0; a < 3; ++a)
       pass.push.mul[a] = int32_t(G.s[a]), pass.push.add[a] = int32_t(ra[a] - G.p[a]), pass.push.lim[a] = int32_t(G.in[a]);
     pass.push.om = int32_t(prod(G.in)), pass.push.ob = int32_t(G.cin * prod(G.in));
-    pass.push.oz = int32_t(G.in[1] * G.in[2]), pass.push.oy = int32_t(G.in[2]), pass.push.ox = 1;
+    pass.push.oz = int32_t(G.in[1] * G.in[2]), pass.push.oy = int32_t(G.in[2]), pass.push.ox = 1, pass.push.batch = int32_t(G.batch);
     finish(pass, Y);
     bwd.push_back(std::move(pass));
   }
@@ -241,10 +257,10 @@ void Conv::Impl::plan() {
   // K runs over the forward grid, gy laid out densely on it (zero off the outputs), and
   // column (ci, k) of op(B) starts where the forward's row (ci, k) did.
   Layout& D = gy_dense_layout;
-  D.g = X.g, D.extent = G.out, D.channels = G.cout, D.batch = G.batch;
-  D.cs = round4(G.batch * X.g3());
+  D.g = X.g, D.extent = G.out, D.channels = G.cout, D.batch = G.batch, D.interleave = interleave;
+  D.cs = round4(D.slots() * X.g3());
   D.len = G.cout * D.cs;
-  wgt.M = G.cout, wgt.N = G.cin * taps, wgt.K = G.batch * X.g3(), wgt.lda = D.cs;
+  wgt.M = G.cout, wgt.N = G.cin * taps, wgt.K = D.slots() * X.g3(), wgt.lda = D.cs;
   wgt.trans_b = true, wgt.grid = false;
   // Split K over workgroups when the output alone would leave the device idle.
   const int64_t bm = texel() ? texel_block(wgt.M, wgt.N).rows() : kTiledBlock;
@@ -294,16 +310,20 @@ void Conv::Impl::finish(Pass& pass, Layout& b_layout) {
 void Conv::Impl::regrid(Recorder& rec, const Layout& l, const Tensor& src, const Tensor& dst) const {
   AlignedArg s = aligned_arg(src, Access::Read), d = aligned_arg(dst, Access::Write);
   RegridPush p{};
-  p.len = int32_t(l.len), p.cs = int32_t(l.cs), p.channels = int32_t(l.channels), p.batch = int32_t(l.batch);
+  // Interleaved, the shader counts grid points of four samples: a channel holds cs / 4.
+  const int64_t cs = l.interleave ? l.cs / 4 : l.cs;
+  p.len = int32_t(l.len), p.cs = int32_t(cs), p.channels = int32_t(l.channels);
+  p.batch = int32_t(l.interleave ? l.slots() / 4 : l.batch), p.samples = int32_t(l.batch);
   for (int a = 0; a < 3; ++a)
     p.s[a] = int32_t(l.s[a]), p.g[a] = int32_t(l.g[a]), p.pad[a] = int32_t(l.pad[a]), p.extent[a] = int32_t(l.extent[a]);
-  p.div_cs = fast_divisor(uint32_t(l.cs)), p.div_gx = fast_divisor(uint32_t(l.g[2]));
-  p.div_gy = fast_divisor(uint32_t(l.g[1])), p.div_gz = fast_divisor(uint32_t(l.g[0])), p.div_batch = fast_divisor(uint32_t(l.batch));
+  p.div_cs = fast_divisor(uint32_t(cs)), p.div_gx = fast_divisor(uint32_t(l.g[2]));
+  p.div_gy = fast_divisor(uint32_t(l.g[1])), p.div_gz = fast_divisor(uint32_t(l.g[0])), p.div_batch = fast_divisor(uint32_t(p.batch));
   p.src_off = int32_t(s.offset), p.dst_off = int32_t(d.offset);
   constexpr uint32_t kLocal = 256;
-  auto grid = grid_1d(ctx, uint64_t(l.len + (l.shift4 ? 3 : 0)), kLocal);
-  rec.dispatch(pipeline(ctx, "regrid", l.shift4 ? "regrid_shift4" : "regrid", {BindingKind::Storage, BindingKind::Storage},
-                        {kLocal, l.shift4 ? 1u : 0u}, sizeof p),
+  auto grid = grid_1d(ctx, uint64_t(l.interleave ? l.len / 4 : l.len + (l.shift4 ? 3 : 0)), kLocal);
+  const char* name = l.shift4 ? "regrid_shift4" : l.interleave ? "regrid_interleave" : "regrid";
+  rec.dispatch(pipeline(ctx, "regrid", name, {BindingKind::Storage, BindingKind::Storage},
+                        {kLocal, l.shift4 ? 1u : 0u, l.interleave ? 1u : 0u}, sizeof p),
                {s.arg, d.arg}, p, grid.x, grid.y);
 }
 
@@ -347,7 +367,7 @@ void Conv::Impl::run(Recorder& rec, const Pass& pass, const Tensor& w, const Ten
 // take; `stem` + "_texel" / "_tiled" names it in profiles.
 void Conv::Impl::core(Recorder& rec, const std::string& stem, const Pass& pass, uint32_t ta, uint32_t grid, uint32_t bias,
                       std::initializer_list<Arg> args, const ConvPush& push) const {
-  const uint32_t tb = pass.trans_b ? 1 : 0;
+  const uint32_t tb = pass.trans_b ? 1 : 0, il = pass.interleaved ? 1 : 0;
   const std::vector<BindingKind> kinds{texel() ? BindingKind::Texel : BindingKind::Storage,
                                        texel() ? BindingKind::Texel : BindingKind::Storage, BindingKind::Storage,
                                        BindingKind::Storage, BindingKind::Storage};
@@ -355,9 +375,9 @@ void Conv::Impl::core(Recorder& rec, const std::string& stem, const Pass& pass, 
   uint32_t rows, cols;
   if (texel()) {
     const TexelBlock t = texel_block(pass.M, pass.N);
-    spec = {t.wx, t.wy, ta, tb, t.tm, t.tg, 0, grid, bias}, rows = t.rows(), cols = t.columns();
+    spec = {t.wx, t.wy, ta, tb, t.tm, t.tg, 0, grid, bias, il}, rows = t.rows(), cols = t.columns();
   } else {
-    spec = {kTiledLocal, kTiledLocal, ta, tb, kTiledBlock, kTiledBlock, kTiledK, grid, bias}, rows = cols = kTiledBlock;
+    spec = {kTiledLocal, kTiledLocal, ta, tb, kTiledBlock, kTiledBlock, kTiledK, grid, bias, il}, rows = cols = kTiledBlock;
   }
   const std::string shader = texel() ? "conv_texel" : "conv_tiled";
   auto& pl = pipeline(ctx, shader, stem + (texel() ? "_texel" : "_tiled"), kinds, spec, sizeof push);

@@ -7,6 +7,10 @@ layout(binding = 3) readonly buffer Tab { int tab[]; };
 layout(binding = 4) readonly buffer Bias { float bias[]; };
 layout(constant_id = 7) const bool STORE_GRID = false;  // ids after the variants' own (0..6)
 layout(constant_id = 8) const bool HAS_BIAS = false;
+// The layout of op(B) puts four samples of the batch side by side at each grid point
+// (regrid.comp's INTERLEAVE): column n is sample 4 (n / 4 / g3) + n % 4 at grid point
+// (n / 4) % g3, so that every tap starts on a whole texel.
+layout(constant_id = 9) const bool INTERLEAVED = false;
 #define B_START(i, ld) tab[i]
 int k_begin() { return int(gl_WorkGroupID.z) * p.k_chunk; }
 int k_end() { return min(p.K, k_begin() + p.k_chunk); }
@@ -22,8 +26,11 @@ int k_end() { return p.K; }
 int column_offset(int n) {
 #ifdef IMPLICIT
   if (STORE_GRID) {
-    const int b = n / p.g3;
-    int r = n - b * p.g3;
+    const int t = INTERLEAVED ? n >> 2 : n;
+    const int group = t / p.g3;
+    int r = t - group * p.g3;
+    const int b = INTERLEAVED ? 4 * group + (n & 3) : group;
+    if (b >= p.batch) return -1;
     const int z = r / p.g2;
     r -= z * p.g2;
     const int y = r / p.g1, x = r - y * p.g1;

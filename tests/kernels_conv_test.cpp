@@ -1,6 +1,7 @@
 // Convolutions on the device against the im2col + Eigen reference: forward, backward-data and
 // backward-weight (with bias) for every stride / padding / dilation the model uses and odd
-// ones, both GEMM variants, batch 1 and batches past a tile.
+// ones, both GEMM variants, batch 1, batches past a tile and batches the texel variant
+// interleaves.
 #include "engine/error.hpp"
 #include "kernels/conv.hpp"
 #include "kernels/reference.hpp"
@@ -75,6 +76,13 @@ const Case kCases[] = {
     {ConvSpec::conv_transpose3d(1), {2, 8, 4, 4, 4}, 1, true},         // decoder 8 -> 1
     {ConvSpec::conv_transpose3d(3, 2, 1, 1), {1, 3, 3, 4, 2}, 2, true},
     {ConvSpec::conv_transpose3d(3, 3, 0), {1, 2, 2, 3, 2}, 2, false},
+    // Batches the texel variant interleaves (four samples a texel; 11 pads to 12).
+    {ConvSpec::conv2d(3, 1, 1), {11, 3, 9, 7}, 5, true},               // trunk over 11 views
+    {ConvSpec::conv3d(3, 1, 1), {4, 3, 6, 5, 7}, 4, true},              // fusion
+    {ConvSpec::conv3d(4, 1, 2), {8, 2, 5, 5, 5}, 3, true},              // refiner
+    {ConvSpec::conv3d(3, 2, 1), {4, 3, 5, 6, 7}, 2, false},
+    {ConvSpec::conv_transpose3d(4, 2, 1), {8, 4, 3, 3, 3}, 3, false},  // decoder
+    {ConvSpec::conv_transpose3d(1), {12, 8, 4, 4, 4}, 1, true},         // decoder 8 -> 1
 };
 
 }  // namespace
@@ -92,6 +100,7 @@ TEST_CASE("Convolutions read and write views at any offset", "[kernels][conv]") 
       check_conv(ConvSpec::conv2d(1), {3, 8, 5, 5}, 4, true, v, offset);
       check_conv(ConvSpec::conv3d(3, 1, 1), {2, 3, 6, 5, 7}, 4, true, v, offset);
       check_conv(ConvSpec::conv_transpose3d(4, 2, 1), {1, 5, 4, 4, 4}, 6, true, v, offset);
+      check_conv(ConvSpec::conv3d(3, 1, 1), {8, 3, 4, 5, 3}, 4, true, v, offset);  // interleaved
     }
 }
 

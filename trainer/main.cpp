@@ -18,6 +18,7 @@ int main(int argc, char** argv) {
   nvs::cli::add_select(app, common);
   nvs::cli::add_reconstruct(app, common);
   nvs::cli::add_eval(app, common);
+  nvs::cli::add_demo(app, common);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

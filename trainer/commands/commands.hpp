@@ -18,5 +18,6 @@ void add_train(CLI::App& app, Common& common);
 void add_select(CLI::App& app, Common& common);       // nvs select: the next view from an image
 void add_reconstruct(CLI::App& app, Common& common);  // nvs reconstruct: voxels from two views
 void add_eval(CLI::App& app, Common& common);         // nvs eval: the paper's experiments on a split
+void add_demo(CLI::App& app, Common& common);         // nvs demo: data, training and evaluation in one command
 
 }  // namespace nvs::cli

@@ -61,8 +61,9 @@ std::vector<std::string> claims(const json& s) {
     const double oracle = overall("oracle")["iou"].get<double>();
     std::string beaten;
     for (const auto& [name, v] : m.items())
-      if (name != "oracle" && v["overall"]["iou"].get<double>() > oracle) beaten += (beaten.empty() ? "" : ", ") + name;
-    out.push_back(verdict(beaten.empty()) + "the oracle (" + fixed(oracle) + ") above every selector" + (beaten.empty() ? "" : " (not " + beaten + ")"));
+      if (name != "oracle" && name != "pix2vox-fixed" && v["overall"]["iou"].get<double>() > oracle) beaten += (beaten.empty() ? "" : ", ") + name;
+    out.push_back(verdict(beaten.empty()) + "the oracle (" + fixed(oracle) + ") above every selector of the same model" +
+                  (beaten.empty() ? "" : " (not " + beaten + ")"));
   }
   {
     std::set<int> favourites;
