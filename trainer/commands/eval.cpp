@@ -50,9 +50,11 @@ struct LoadedModel {
   std::unique_ptr<model::NvsModel> net;
 };
 
+// The model of a checkpoint, in `want` mode, at `batch` (0: the batch it trained at).
 LoadedModel load(Context& ctx, const fs::path& path, model::Mode want, int batch) {
   LoadedModel m{model::load_checkpoint(path), nullptr};
   const model::ModelConfig& c = m.ckpt.info.config;
+  if (batch == 0) batch = c.training.batch;
   if (c.mode != want)
     throw Error(path.string() + ": a " + mode_of(c) + " model; " +
                 (want == model::Mode::Nvs ? "--run/--checkpoint takes a 3d-nvs model (a pix2vox one goes to --pix2vox)"
@@ -83,10 +85,9 @@ void evaluate(const EvalArgs& a, const std::string& device) {
   ContextOptions opts;
   opts.device = device;
   Context ctx(opts);
-  const model::Checkpoint probe = model::load_checkpoint(ckpt_path);
-  const int B = probe.info.config.training.batch;
-  LoadedModel nvs = load(ctx, ckpt_path, model::Mode::Nvs, B);
+  LoadedModel nvs = load(ctx, ckpt_path, model::Mode::Nvs, 0);
   const model::ModelConfig& config = nvs.ckpt.info.config;
+  const int B = nvs.net->batch();
   std::optional<LoadedModel> p2v;
   if (!a.pix2vox.empty()) {
     p2v = load(ctx, checkpoint_of(a.pix2vox), model::Mode::Pix2Vox, B);
