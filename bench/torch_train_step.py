@@ -94,8 +94,13 @@ def main():
     voxels = torch.rand(B, config["voxel_dim"] ** 3)
     base = [BASE_VIEW if model.nvs else 0] * B
     a = config["training"]["optimizer"]
-    trained = [q for q in model.parameters() if q.requires_grad]
-    adam = torch.optim.Adam(trained, lr=a["lr"], betas=(a["beta1"], a["beta2"]), eps=a["eps"], weight_decay=a["weight_decay"])
+    named = [(n, q) for n, q in model.named_parameters() if q.requires_grad]
+    trained = [q for _, q in named]
+    # NVS-Net's own layers in a param group at lr x nvs_net_lr_scale (1 when the config has none).
+    head = [q for n, q in named if n.startswith("nvs_net.")]
+    rest = [q for n, q in named if not n.startswith("nvs_net.")]
+    groups = [{"params": rest}] + ([{"params": head, "lr": a["lr"] * a.get("nvs_net_lr_scale", 1.0)}] if head else [])
+    adam = torch.optim.Adam(groups, lr=a["lr"], betas=(a["beta1"], a["beta2"]), eps=a["eps"], weight_decay=a["weight_decay"])
 
     def step():
         adam.zero_grad()

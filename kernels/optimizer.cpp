@@ -51,7 +51,7 @@ void Optimizer::step(Recorder& rec, int64_t step) {
       float lr, b1, b2, eps, wd, bc1, bc2_sqrt, max_norm;
       int32_t first;
       int32_t w_off, g_off, m_off, v_off, sumsq_off;
-    } p{int32_t(s.param.numel()) / e, cfg_.lr, cfg_.beta1, cfg_.beta2, cfg_.eps, cfg_.weight_decay, float(bc1),
+    } p{int32_t(s.param.numel()) / e, cfg_.lr * s.lr_scale, cfg_.beta1, cfg_.beta2, cfg_.eps, cfg_.weight_decay, float(bc1),
         float(std::sqrt(bc2)), cfg_.max_grad_norm, step == 1 ? 1 : 0, int32_t(w.offset) / e, int32_t(g.offset) / e,
         int32_t(m.offset) / e, int32_t(v.offset) / e, int32_t(q.offset)};
     constexpr uint32_t kLocal = 256;

@@ -19,6 +19,7 @@ struct OptimizerConfig {
 
 struct ParamSlot {
   Tensor param, grad, m, v;  // m: first moment / momentum; v: second moment (Adam)
+  float lr_scale = 1.0f;     // this buffer's learning rate is lr x lr_scale (a torch param group's)
 };
 
 class Optimizer {

@@ -186,7 +186,7 @@ TEST_CASE("The fused weighted BCE, plain BCE and IoU counts match the reference"
   }
 }
 
-TEST_CASE("Adam and SGD, with weight decay and global-norm clipping, match the reference", "[kernels][ops]") {
+TEST_CASE("Adam and SGD, with weight decay, global-norm clipping and a per-buffer learning rate, match the reference", "[kernels][ops]") {
   Context& ctx = test::context();
   for (auto kind : {OptimizerConfig::Adam, OptimizerConfig::Sgd})
     for (float max_norm : {0.0f, 0.5f}) {
@@ -201,6 +201,8 @@ TEST_CASE("Adam and SGD, with weight decay and global-norm clipping, match the r
         grads.push_back(G);
       }
       Optimizer opt(ctx, cfg, params);
+      opt.slots()[1].lr_scale = 3.0f;  // a param group of its own rate
+      const float lr[2] = {cfg.lr, cfg.lr * 3.0f};
       for (int64_t step = 1; step <= 3; ++step) {
         std::vector<std::vector<float>> g{test::random_values(1001, uint32_t(10 + step)), test::random_values(7, uint32_t(20 + step))};
         double sq = 0;
@@ -213,9 +215,9 @@ TEST_CASE("Adam and SGD, with weight decay and global-norm clipping, match the r
         rec.run();
         for (size_t i = 0; i < g.size(); ++i) {
           if (kind == OptimizerConfig::Adam)
-            ref::adam_step(w[i], g[i], m[i], v[i], step, cfg.lr, cfg.beta1, cfg.beta2, cfg.eps, cfg.weight_decay, clip);
+            ref::adam_step(w[i], g[i], m[i], v[i], step, lr[i], cfg.beta1, cfg.beta2, cfg.eps, cfg.weight_decay, clip);
           else
-            ref::sgd_step(w[i], g[i], m[i], step, cfg.lr, cfg.beta1, cfg.weight_decay, clip);
+            ref::sgd_step(w[i], g[i], m[i], step, lr[i], cfg.beta1, cfg.weight_decay, clip);
         }
       }
       for (size_t i = 0; i < w.size(); ++i) {

@@ -132,7 +132,9 @@ data::Image sample_rows_figure(Context& ctx, std::span<const Sample> samples, st
     for (int r = 0; r < V; ++r) {
       const int v = order[size_t(r)], x = (r + 1) * kTile;
       paste(im, resized(data::read_image(smp.object->images[size_t(v)]), kTile), x, y0 + kLabel);
-      text(m, "#" + std::to_string(r + 1) + " v" + std::to_string(v) + " p " + fixed(smp.record.p[size_t(v)], 2), x + 2, y0 + 12, 0.32);
+      char label[48];
+      std::snprintf(label, sizeof label, "#%d v%d p %.2f", r + 1, v, double(smp.record.p[size_t(v)]));
+      text(m, label, x + 2, y0 + 12, 0.32);
       data::VoxelGrid grid = data::VoxelGrid::empty(smp.voxel_dim);
       for (size_t i = 0; i < grid.occupied.size(); ++i) grid.occupied[i] = smp.volumes[size_t(v)][i] >= threshold ? 1 : 0;
       const int yr = y0 + kTile + kLabel;

@@ -57,6 +57,7 @@ class Reader {
     if (!v.is_number()) fail(key, "must be a number, not " + v.dump());
     return v.get<double>();
   }
+  double number_or(const char* key, double otherwise) { return j_.contains(key) ? number(key) : otherwise; }
   bool boolean(const char* key) {
     const json& v = get(key);
     if (!v.is_boolean()) fail(key, "must be true or false, not " + v.dump());
@@ -259,7 +260,8 @@ json to_json(const ModelConfig& c) {
           {"beta2", a.beta2},
           {"eps", a.eps},
           {"weight_decay", a.weight_decay},
-          {"max_grad_norm", a.max_grad_norm}}}}},
+          {"max_grad_norm", a.max_grad_norm},
+          {"nvs_net_lr_scale", a.nvs_net_lr_scale}}}}},
   };
 }
 
@@ -324,6 +326,8 @@ ModelConfig from_json(const json& j, const std::string& where) {
   AdamConfig& a = t.optimizer;
   a.lr = adam.number("lr"), a.beta1 = adam.number("beta1"), a.beta2 = adam.number("beta2"), a.eps = adam.number("eps");
   a.weight_decay = adam.number("weight_decay"), a.max_grad_norm = adam.number("max_grad_norm");
+  a.nvs_net_lr_scale = adam.number_or("nvs_net_lr_scale", 1.0);
+  if (!(a.nvs_net_lr_scale > 0)) adam.fail("nvs_net_lr_scale", "must be positive");
   adam.finish();
   training.finish();
   r.finish();

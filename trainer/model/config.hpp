@@ -73,6 +73,10 @@ struct RefinerConfig {
 struct AdamConfig {
   double lr = 0, beta1 = 0, beta2 = 0, eps = 0, weight_decay = 0;
   double max_grad_norm = 0;  // clip_grad_norm_ over all parameters; 0: no clipping
+  // NVS-Net's own layers (nvs_net.*) learn at lr x this (the shared trunk at lr): its head sees
+  // one base view a sample where the reconstructor sees every view and pair. 1 (the paper: one
+  // rate for every layer) when a config leaves it out.
+  double nvs_net_lr_scale = 1;
   kernels::OptimizerConfig kernel() const;
   bool operator==(const AdamConfig&) const = default;
 };

@@ -166,6 +166,14 @@ TrainResult train(Context& ctx, const TrainOptions& o, const std::atomic<bool>& 
   for (model::Parameter* q : net.parameters())
     if (q->trainable) trained.emplace_back(q->value, q->grad);
   kernels::Optimizer adam(ctx, tc.optimizer.kernel(), trained);
+  {  // NVS-Net's own layers at their rate (training.optimizer.nvs_net_lr_scale); slots follow `trained`
+    size_t i = 0;
+    for (model::Parameter* q : net.parameters())
+      if (q->trainable) {
+        if (q->name.rfind(model::kNvsNetPrefix, 0) == 0) adam.slots()[i].lr_scale = float(tc.optimizer.nvs_net_lr_scale);
+        ++i;
+      }
+  }
   const model::TrainingState state{net.parameters(), net.buffers(), net.counters(), adam.slots()};
 
   if (resumed) {
