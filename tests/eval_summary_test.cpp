@@ -129,15 +129,19 @@ TEST_CASE("The summary: per-object means over bases, category and overall means,
   CHECK_THROWS_WITH(summarize({}, views, o), Catch::Contains("the test split has no objects"));
 
   // The report's claims read the same numbers.
+  // Paired, 3d-nvs - random (the mean of the other two views) per object: a: ((0.6 - 0.5) +
+  // (0.3 - 0.4)) / 2 = 0, b: 0.9 - 0.5, c: 0.3 - 0.35.
+  const auto& d = s["paired_differences"]["3d-nvs - random"];
+  CHECK(d["mean"].get<double>() == Approx((0.0 + 0.4 - 0.05) / 3));
+  CHECK(d["ci95"][0].get<double>() <= d["mean"].get<double>());
   const std::vector<std::string> c = claims(s);
-  REQUIRE(c.size() == 5);
-  CHECK(c[3].rfind("holds: the oracle", 0) == 0);
-  CHECK(c[4].rfind("holds: the chosen views differ between categories", 0) == 0);
+  REQUIRE(c.size() == 6);
+  CHECK(c[4].rfind("holds: the oracle", 0) == 0);
+  CHECK(c[5].rfind("holds: the chosen views differ between categories", 0) == 0);
 }
 
 TEST_CASE("The base views of an object: all, or a sample fixed by its name", "[eval]") {
-  data::ObjectEntry e;
-  e.category = "chair", e.id = "x";
+  const data::ObjectEntry e{.category = "chair", .id = "x"};
   CHECK(base_sample(e, 11, 0) == std::vector<int>{0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10});
   CHECK(base_sample(e, 11, 11).size() == 11);
   const std::vector<int> s = base_sample(e, 11, 3);

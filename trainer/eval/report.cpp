@@ -42,6 +42,9 @@ std::vector<std::string> claims(const json& s) {
     const bool apart = a["ci95"][0].get<double>() > r["ci95"][1].get<double>();
     out.push_back(verdict(above && apart) + "3D-NVS above random with non-overlapping 95% intervals (3d-nvs " + fixed(a["iou"].get<double>()) + " " +
                   interval(a["ci95"]) + ", random " + fixed(r["iou"].get<double>()) + " " + interval(r["ci95"]) + ")");
+    const json& d = s["paired_differences"]["3d-nvs - random"];
+    out.push_back(verdict(d["ci95"][0].get<double>() > 0) + "3D-NVS above random object by object: the paired difference " +
+                  fixed(d["mean"].get<double>()) + " " + interval(d["ci95"]) + " excludes 0");
   }
   {
     const json f = overall("farthest"), r = overall("random");

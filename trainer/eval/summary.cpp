@@ -167,6 +167,19 @@ nlohmann::ordered_json summarize(const std::vector<ObjectRecord>& records, std::
                           {"categories", cats}};
   }
 
+  // 3D-NVS against each baseline of the same model, object by object: the intervals of two
+  // means overlap long before their paired difference's interval reaches 0, since an object
+  // hard for one selector is hard for all.
+  nlohmann::ordered_json paired = nlohmann::ordered_json::object();
+  for (const char* other : {"random", "farthest", "single-view"}) {
+    const std::vector<double> d = per_object([&](const BaseRecord& b) {
+      return method_iou("3d-nvs", b, o.threshold, views) - method_iou(other, b, o.threshold, views);
+    });
+    const Interval i = bootstrap_mean(d, stratum, o.resamples, data::mix_seed({o.seed, 0x70616972ull, uint64_t(paired.size())}));
+    paired[std::string("3d-nvs - ") + other] = {{"mean", i.mean}, {"ci95", interval_json(i)}};
+  }
+  j["paired_differences"] = paired;
+
   nlohmann::ordered_json curve = nlohmann::ordered_json::array();
   for (int k = 0; k < V; ++k)
     curve.push_back(mean(per_object([&](const BaseRecord& b) { return b.iou[size_t(ranking(b.p)[size_t(k)])][o.threshold]; })));

@@ -74,7 +74,8 @@ struct SummaryOptions {
 
 // The JSON of the issue: {"split", "objects", "bases", "threshold", "methods": {METHOD:
 // {"overall": {"iou", "ci95", "iou_by_threshold"}, "categories": {CAT: {"iou", "ci95",
-// "objects"}}}}, "rank_curve": [V], "selection_accuracy", "regret", "view_choice": {CAT: [V]},
+// "objects"}}}}, "paired_differences": {"3d-nvs - random" (and farthest, single-view): {"mean",
+// "ci95"}}, "rank_curve": [V], "selection_accuracy", "regret", "view_choice": {CAT: [V]},
 // "view_choice_by_base": {CAT: [V][V]}}. An object's value is the mean over its base records;
 // categories in name order.
 nlohmann::ordered_json summarize(const std::vector<ObjectRecord>& records, std::span<const data::View> views, const SummaryOptions& o);
