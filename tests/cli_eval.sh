@@ -25,7 +25,7 @@ for key in '"split": "test"' '"threshold"' '"rank_curve"' '"selection_accuracy"'
   '"iou_by_threshold"' '"pix2vox-fixed"' '"rank-3"' '"oracle"'; do
   grep -q "$key" "$r/eval.json" || fail "eval.json lacks $key"
 done
-# Every number of the table's overall row is in the JSON (the table prints them to 3 places).
+# The table's overall row counts the objects the JSON counts.
 objects=$(grep -o '"objects": [0-9]*' "$r/eval.json" | head -1 | grep -o '[0-9]*$')
 grep -q "^| \*\*overall\*\* | $objects |" "$r/report.md" || fail "the table's object count is not the JSON's ($objects)"
 

@@ -156,13 +156,7 @@ Image preview(Context& ctx, const VoxelGrid& grid) {
   ro.size = kTile;
   Renderer renderer(ctx, ro);
   const std::vector<Image> tiles = renderer.render(voxel_mesh(grid), around, "the voxel preview");
-  for (size_t t = 0; t < tiles.size(); ++t)
-    for (int y = 0; y < kTile; ++y)
-      for (int x = 0; x < kTile; ++x) {
-        const uint8_t* s = tiles[t].pixel(x, y);
-        uint8_t* d = sheet.pixel(int(t) * kTile + x, y);
-        for (int c = 0; c < 3; ++c) d[c] = uint8_t((s[c] * s[3] + 255 * (255 - s[3]) + 127) / 255);
-      }
+  for (size_t t = 0; t < tiles.size(); ++t) paste_on_white(sheet, tiles[t], int(t) * kTile, 0);
   return sheet;
 }
 

@@ -12,6 +12,17 @@ namespace nvs::data {
 
 namespace fs = std::filesystem;
 
+void paste_on_white(Image& dst, const Image& tile, int x, int y) {
+  for (int ty = 0; ty < tile.height; ++ty)
+    for (int tx = 0; tx < tile.width; ++tx) {
+      if (x + tx < 0 || y + ty < 0 || x + tx >= dst.width || y + ty >= dst.height) continue;
+      const uint8_t* s = tile.pixel(tx, ty);
+      uint8_t* d = dst.pixel(x + tx, y + ty);
+      for (int c = 0; c < 3; ++c) d[c] = uint8_t((s[c] * s[3] + 255 * (255 - s[3]) + 127) / 255);
+      d[3] = 255;
+    }
+}
+
 Image make_image(int width, int height) {
   Image im;
   im.width = width;

@@ -16,6 +16,9 @@ struct Image {
 };
 
 Image make_image(int width, int height);  // transparent black
+// Composites `tile` (straight alpha) onto white into `dst` with its top-left at (x, y), opaque;
+// what falls outside `dst` is dropped. Figures and previews are built this way.
+void paste_on_white(Image& dst, const Image& tile, int x, int y);
 // Any image OpenCV reads (PNG, JPEG); grey and RGB become RGBA with alpha 255.
 Image read_image(const std::filesystem::path& path);
 // PNG with alpha, written atomically (write_file_atomically).

@@ -29,17 +29,6 @@ std::string fixed(double v, int digits = 3) {
   std::snprintf(b, sizeof b, "%.*f", digits, v);
   return b;
 }
-// Copies `tile` (RGBA, composited onto white) into `dst` at (x, y).
-void paste(data::Image& dst, const data::Image& tile, int x, int y) {
-  for (int ty = 0; ty < tile.height; ++ty)
-    for (int tx = 0; tx < tile.width; ++tx) {
-      if (x + tx >= dst.width || y + ty >= dst.height) continue;
-      const uint8_t* s = tile.pixel(tx, ty);
-      uint8_t* d = dst.pixel(x + tx, y + ty);
-      for (int c = 0; c < 3; ++c) d[c] = uint8_t((s[c] * s[3] + 255 * (255 - s[3]) + 127) / 255);
-      d[3] = 255;
-    }
-}
 data::Image resized(const data::Image& im, int size) {
   data::Image out = data::make_image(size, size);
   cv::Mat src(im.height, im.width, CV_8UC4, const_cast<uint8_t*>(im.rgba.data()));
@@ -126,19 +115,19 @@ data::Image sample_rows_figure(Context& ctx, std::span<const Sample> samples, st
   for (size_t s = 0; s < samples.size(); ++s) {
     const Sample& smp = samples[s];
     const int y0 = int(s) * 2 * (kTile + kLabel);
-    paste(im, resized(data::read_image(smp.object->images[size_t(smp.record.base)]), kTile), 0, y0 + kLabel);
+    data::paste_on_white(im, resized(data::read_image(smp.object->images[size_t(smp.record.base)]), kTile), 0, y0 + kLabel);
     text(m, smp.object->category + " base " + std::to_string(smp.record.base), 2, y0 + 12, 0.35);
     const std::vector<int> order = ranking(smp.record.p);
     for (int r = 0; r < V; ++r) {
       const int v = order[size_t(r)], x = (r + 1) * kTile;
-      paste(im, resized(data::read_image(smp.object->images[size_t(v)]), kTile), x, y0 + kLabel);
+      data::paste_on_white(im, resized(data::read_image(smp.object->images[size_t(v)]), kTile), x, y0 + kLabel);
       char label[48];
       std::snprintf(label, sizeof label, "#%d v%d p %.2f", r + 1, v, double(smp.record.p[size_t(v)]));
       text(m, label, x + 2, y0 + 12, 0.32);
       data::VoxelGrid grid = data::VoxelGrid::empty(smp.voxel_dim);
       for (size_t i = 0; i < grid.occupied.size(); ++i) grid.occupied[i] = smp.volumes[size_t(v)][i] >= threshold ? 1 : 0;
       const int yr = y0 + kTile + kLabel;
-      if (grid.count() > 0) paste(im, renderer.render(data::voxel_mesh(grid), look, "a reconstruction").front(), x, yr + kLabel);
+      if (grid.count() > 0) data::paste_on_white(im, renderer.render(data::voxel_mesh(grid), look, "a reconstruction").front(), x, yr + kLabel);
       text(m, "IoU " + fixed(smp.record.iou[size_t(v)][t]), x + 2, yr + 12, 0.35);
     }
   }
