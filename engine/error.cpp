@@ -48,4 +48,20 @@ VulkanError::VulkanError(const std::string& call, VkResult r)
                                                   : "")),
       result(r) {}
 
+std::string quote(std::string_view text, size_t max) {
+  std::string out = "'";
+  for (size_t i = 0; i < text.size() && i < max; ++i) {
+    unsigned char c = static_cast<unsigned char>(text[i]);
+    if (c < 0x20 || c == 0x7f) {
+      char esc[8];
+      std::snprintf(esc, sizeof esc, "\\x%02x", c);
+      out += esc;
+    } else {
+      out += char(c);
+    }
+  }
+  if (text.size() > max) out += "...";
+  return out + "'";
+}
+
 }  // namespace nvs

@@ -6,6 +6,7 @@
 #include <cstdint>
 #include <stdexcept>
 #include <string>
+#include <string_view>
 
 namespace nvs {
 
@@ -28,6 +29,10 @@ struct VulkanError : Error {
 
 const char* vk_result_name(VkResult r);
 std::string mib(uint64_t bytes);  // "12.5 MiB", for messages that name sizes
+// Text from a file (a name, a token, a header line), for a message: in single quotes, control
+// characters as \xNN and cut after `max` bytes with "...", so that hostile input keeps the
+// message on one short line and cannot drive the terminal.
+std::string quote(std::string_view text, size_t max = 80);
 
 // Throws VulkanError unless `r` is VK_SUCCESS (or another non-error status).
 inline void vk_check(VkResult r, const char* call) {

@@ -46,23 +46,6 @@ const char* dtype_name(DType d) {
 }
 uint64_t dtype_size(DType d) { return d == DType::F64 || d == DType::I64 ? 8 : 4; }
 
-// Names from a hostile file may hold anything: keep messages on one short line.
-std::string quote_name(const std::string& s) {
-  std::string out = "'";
-  for (size_t i = 0; i < s.size() && i < 80; ++i) {
-    unsigned char c = static_cast<unsigned char>(s[i]);
-    if (c < 0x20 || c == 0x7f) {
-      char esc[8];
-      std::snprintf(esc, sizeof esc, "\\x%02x", c);
-      out += esc;
-    } else {
-      out += char(c);
-    }
-  }
-  if (s.size() > 80) out += "...";
-  return out + "'";
-}
-
 std::string shape_str(const std::vector<int64_t>& shape) {
   if (shape.empty()) return "[] (scalar)";
   std::string s;
@@ -114,8 +97,8 @@ class HeaderParser : public nlohmann::json_sax<json> {
       if (!d) {
         static const char* known[] = {"F16", "BF16", "F8_E4M3", "F8_E5M2", "I8", "U8", "I16", "U16", "U32", "U64", "BOOL"};
         bool is_known = std::find(std::begin(known), std::end(known), v) != std::end(known);
-        return fail(tensor() + (is_known ? "dtype " + quote_name(v) + " is not supported (only F32, F64, I64 and I32 are)"
-                                         : "unknown dtype " + quote_name(v)));
+        return fail(tensor() + (is_known ? "dtype " + quote(v) + " is not supported (only F32, F64, I64 and I32 are)"
+                                         : "unknown dtype " + quote(v)));
       }
       entry_->dtype = d;
       state_ = State::Tensor;
@@ -133,7 +116,7 @@ class HeaderParser : public nlohmann::json_sax<json> {
         } else {
           name_ = key_;
           auto [it, fresh] = entries.try_emplace(name_);
-          if (!fresh) return fail("tensor " + quote_name(name_) + " is named twice");
+          if (!fresh) return fail("tensor " + quote(name_) + " is named twice");
           entry_ = &it->second;
           state_ = State::Tensor;
         }
@@ -151,16 +134,16 @@ class HeaderParser : public nlohmann::json_sax<json> {
       return true;
     }
     if (state_ == State::Meta) {
-      if (metadata.count(k)) return fail("__metadata__ key " + quote_name(k) + " appears twice");
+      if (metadata.count(k)) return fail("__metadata__ key " + quote(k) + " appears twice");
       key_ = k;
       state_ = State::MetaValue;
       return true;
     }
     // state_ == Tensor: the only other state in which the parser reads keys
     field_ = k;
-    if (k != "dtype" && k != "shape" && k != "data_offsets") return fail(tensor() + "unknown field " + quote_name(k));
+    if (k != "dtype" && k != "shape" && k != "data_offsets") return fail(tensor() + "unknown field " + quote(k));
     if ((k == "dtype" && entry_->dtype) || (k == "shape" && entry_->shape) || (k == "data_offsets" && entry_->offsets))
-      return fail(tensor() + "field " + quote_name(k) + " appears twice");
+      return fail(tensor() + "field " + quote(k) + " appears twice");
     state_ = State::TensorValue;
     return true;
   }
@@ -220,7 +203,7 @@ class HeaderParser : public nlohmann::json_sax<json> {
   std::vector<uint64_t> offsets_;
   bool seen_metadata_ = false;
 
-  std::string tensor() const { return "tensor " + quote_name(name_) + ": "; }
+  std::string tensor() const { return "tensor " + quote(name_) + ": "; }
   bool fail(std::string msg) {
     error = std::move(msg);
     return false;
@@ -249,8 +232,8 @@ class HeaderParser : public nlohmann::json_sax<json> {
       case State::Start: return fail("header is not a JSON object");
       case State::TopValue:
         return fail(key_ == "__metadata__" ? "\"__metadata__\" is " + what + ", not an object"
-                                           : "tensor " + quote_name(key_) + " is " + what + ", not an object");
-      case State::MetaValue: return fail("__metadata__ value for " + quote_name(key_) + " is " + what + ", not a string");
+                                           : "tensor " + quote(key_) + " is " + what + ", not an object");
+      case State::MetaValue: return fail("__metadata__ value for " + quote(key_) + " is " + what + ", not a string");
       case State::TensorValue:
         if (field_ == "dtype") return fail(tensor() + "dtype is " + what + ", not a string");
         return fail(tensor() + field_ + " is " + what + ", not an array");
@@ -341,7 +324,7 @@ File read(const std::filesystem::path& path, Int64s int64s) {
   std::vector<Range> ranges;
   for (const auto& [name, e] : parser.entries) {
     const auto [begin, end] = *e.offsets;
-    const std::string where = "tensor " + quote_name(name) + ": data_offsets " + offsets_str(begin, end);
+    const std::string where = "tensor " + quote(name) + ": data_offsets " + offsets_str(begin, end);
     if (begin > end) fail(path, where + " end before they begin");
     // The shape's byte count, unless it overflows 64 bits.
     uint64_t bytes = dtype_size(*e.dtype);
@@ -359,7 +342,7 @@ File read(const std::filesystem::path& path, Int64s int64s) {
   for (size_t i = 1; i < ranges.size(); ++i) {
     const Range &a = ranges[i - 1], &b = ranges[i];
     if (b.begin < a.end)
-      fail(path, "tensors " + quote_name(*a.name) + " and " + quote_name(*b.name) + " overlap: data_offsets " +
+      fail(path, "tensors " + quote(*a.name) + " and " + quote(*b.name) + " overlap: data_offsets " +
                      offsets_str(a.begin, a.end) + " and " + offsets_str(b.begin, b.end));
   }
 
@@ -400,16 +383,16 @@ void write(const std::filesystem::path& path, const File& f) {
   uint64_t offset = 0;
   auto add = [&](const std::string& name, const std::vector<int64_t>& shape, size_t values, DType dtype) {
     if (name == "__metadata__") fail(path, "a tensor cannot be named \"__metadata__\"");
-    if (header.contains(name)) fail(path, "tensor " + quote_name(name) + " is both an F32 and an I64 tensor");
+    if (header.contains(name)) fail(path, "tensor " + quote(name) + " is both an F32 and an I64 tensor");
     uint64_t numel = 1;
     bool overflow = false;
     for (int64_t d : shape) {
-      if (d < 0) fail(path, "tensor " + quote_name(name) + ": negative dimension in shape " + shape_str(shape));
+      if (d < 0) fail(path, "tensor " + quote(name) + ": negative dimension in shape " + shape_str(shape));
       overflow = overflow || __builtin_mul_overflow(numel, uint64_t(d), &numel);
     }
     if (std::find(shape.begin(), shape.end(), 0) != shape.end()) numel = 0, overflow = false;
     if (overflow || numel != values)
-      fail(path, "tensor " + quote_name(name) + ": shape " + shape_str(shape) + " has " + std::to_string(numel) +
+      fail(path, "tensor " + quote(name) + ": shape " + shape_str(shape) + " has " + std::to_string(numel) +
                      " elements but the data has " + std::to_string(values));
     const uint64_t bytes = numel * dtype_size(dtype);
     header[name] = {{"dtype", dtype_name(dtype)}, {"shape", shape}, {"data_offsets", {offset, offset + bytes}}};

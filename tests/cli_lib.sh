@@ -5,7 +5,7 @@
 #   fail MESSAGE              print FAIL: MESSAGE, exit 1
 #   novalidation LOG          fail if LOG holds a validation-layer message
 #   run LOG ARGS...           nvs ARGS must succeed, its output in LOG, validation-clean
-#   refused PATTERN ARGS...   nvs ARGS must exit 1 with an error line matching PATTERN (in $d/log)
+#   refused PATTERN ARGS...   nvs ARGS must exit 1 with an error line matching PATTERN (in $d/log; printed)
 #   tensor FILE NAME          the bytes of tensor NAME of safetensors FILE, as hex
 nvs=$1
 d=$(mktemp -d)
@@ -25,6 +25,7 @@ refused() {
   [ "$status" = 1 ] || { cat "$d/log"; fail "exit status $status for: nvs $*"; }
   novalidation "$d/log"
   grep -Eq "^nvs: error: $pattern" "$d/log" || { cat "$d/log"; fail "message for: nvs $*"; }
+  grep "^nvs: error: " "$d/log" | head -1  # what the user saw, in the test's log
 }
 tensor() {
   local n header offsets

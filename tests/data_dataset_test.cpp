@@ -552,7 +552,7 @@ TEST_CASE("mat: truncated, corrupt and unexpected files are refused, naming the 
   CHECK_THAT(refusal(w.header() + w.compressed(tag)), Contains("more than deflate expands to"));
 
   std::string values(8, '\1');
-  CHECK(refusal(w.header() + w.matrix("v", kUint8Class, {2, 2, 2}, kUint8, values)) == name + ": no variable named 'voxel' (variables: v)");
+  CHECK(refusal(w.header() + w.matrix("v", kUint8Class, {2, 2, 2}, kUint8, values)) == name + ": no variable named 'voxel' (variables: 'v')");
   CHECK(refusal(w.header()) == name + ": no variable named 'voxel' (no variables)");
   CHECK(refusal(w.header() + w.matrix("voxel", kUint8Class, {2, 2, 1, 2}, kUint8, values)) ==
         name + ": 'voxel' is 2x2x1x2, a cubic 3-D array of at most 1024^3 expected");

@@ -235,7 +235,7 @@ TEST_CASE("checkpoints of another model, broken or foreign files are refused", "
                       (dir / "weights.safetensors").string() + ": not a checkpoint of this program: its metadata has no 'step'");
     f.metadata = {{"step", "12x"}, {"epoch", "1"}, {"config", "{}"}, {"trainer", "{}"}};
     safetensors::write(dir / "bad.safetensors", f);
-    CHECK_THROWS_WITH(load_checkpoint(dir / "bad.safetensors"), Contains("metadata 'step' is \"12x\", not a count"));
+    CHECK_THROWS_WITH(load_checkpoint(dir / "bad.safetensors"), Contains("metadata 'step' is '12x', not a count"));
     f.metadata["step"] = "12";
     safetensors::write(dir / "bad.safetensors", f);
     CHECK_THROWS_WITH(load_checkpoint(dir / "bad.safetensors"),

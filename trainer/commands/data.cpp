@@ -1,5 +1,5 @@
-// `nvs data make`, `nvs render`, `nvs voxelize`: datasets and a user's own meshes, rendered and
-// voxelized on the device.
+// `nvs data make`, `nvs data check`, `nvs render`, `nvs voxelize`: datasets and a user's own
+// meshes, rendered and voxelized on the device.
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
@@ -18,6 +18,8 @@
 #include "trainer/data/shapes.hpp"
 #include "trainer/data/store_format.hpp"
 #include "trainer/data/store_writer.hpp"
+#include "trainer/data/image.hpp"
+#include "trainer/data/voxel_files.hpp"
 #include "trainer/data/voxels.hpp"
 
 namespace nvs::cli {
@@ -195,6 +197,34 @@ void data_sheet(const std::string& out, int per_category, uint64_t seed, int siz
   std::printf("data sheet: %zu categories x %d instances (mesh, voxels) -> %s\n", cats.size(), per_category, out.c_str());
 }
 
+// Opens a dataset of any layout and reads every file it lists (voxels, views, masks): the first
+// one that does not read is the error. What a user runs on a copied or half-made dataset, and
+// what the crash tests run on a store whose `data make` was killed.
+void data_check(const std::string& dir) {
+  auto t0 = std::chrono::steady_clock::now();
+  Dataset d = Dataset::open(dir);
+  size_t images = 0, counts[3] = {0, 0, 0};
+  int voxel_dim = 0;
+  for (const ObjectEntry& o : d.objects()) {
+    VoxelGrid g = read_voxels(o.voxels);
+    if (voxel_dim && g.dim != voxel_dim)
+      throw Error(o.voxels.string() + ": " + std::to_string(g.dim) + "^3 voxels, the dataset's others are " + std::to_string(voxel_dim) + "^3");
+    voxel_dim = g.dim;
+    for (const fs::path& image : o.images) {
+      Image im = read_image(image);
+      if (d.image_size() && (im.width != d.image_size() || im.height != d.image_size()))
+        throw Error(image.string() + ": " + std::to_string(im.width) + "x" + std::to_string(im.height) + ", the dataset's images are " +
+                    std::to_string(d.image_size()) + " px");
+      ++images;
+    }
+    if (o.mask) read_image(*o.mask);
+    ++counts[int(o.split)];
+  }
+  double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  std::printf("data check: %s (%s): %zu objects (train %zu, val %zu, test %zu), %zu images, %d^3 voxels: every file reads (%.1f s)\n", dir.c_str(),
+              d.layout().c_str(), d.objects().size(), counts[int(Split::Train)], counts[int(Split::Val)], counts[int(Split::Test)], images, voxel_dim, s);
+}
+
 }  // namespace
 
 void add_data(CLI::App& app, Common& common) {
@@ -212,6 +242,11 @@ void add_data(CLI::App& app, Common& common) {
   make->add_option("--shapenet", a->shapenet, "Import this ShapeNetCore v1/v2 directory instead of generating shapes");
   make->add_option("--device", common.device, "Device: index or part of its name (default: $NVS_DEVICE, then automatic)");
   make->callback([a, &common] { data_make(*a, common.device); });
+
+  auto* check = data->add_subcommand("check", "Read every file of a dataset (our store, R2N2, Pix3D): an error names the first that does not read");
+  auto check_dir = std::make_shared<std::string>();
+  check->add_option("DIR", *check_dir, "Dataset directory (or a Pix3D .json file)")->required();
+  check->callback([=] { data_check(*check_dir); });
 
   auto* sheet = data->add_subcommand("sheet", "Render a contact sheet (PNG) of the procedural shapes and their voxels");
   auto sheet_out = std::make_shared<std::string>();

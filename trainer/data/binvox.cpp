@@ -98,10 +98,10 @@ VoxelGrid read_binvox(const fs::path& path) {
       std::vector<float> values;
       for (size_t i = 1; i < words.size(); ++i) {
         float v;
-        if (!parse_float(words[i], v) || !std::isfinite(v)) throw Error(where + ": cannot read '" + std::string(words[i]) + "' in the header line '" + line + "'");
+        if (!parse_float(words[i], v) || !std::isfinite(v)) throw Error(where + ": cannot read " + quote(words[i]) + " in the header line " + quote(line));
         values.push_back(v);
       }
-      if (values.size() != n) throw Error(where + ": the header line '" + line + "' needs " + std::to_string(n) + " numbers");
+      if (values.size() != n) throw Error(where + ": the header line " + quote(line) + " needs " + std::to_string(n) + " numbers");
       return values;
     };
     if (words[0] == "data") break;
@@ -109,11 +109,11 @@ VoxelGrid read_binvox(const fs::path& path) {
       std::vector<int64_t> d;
       for (size_t i = 1; i < words.size(); ++i) {
         int64_t v;
-        if (!parse_int(words[i], v)) throw Error(where + ": cannot read '" + std::string(words[i]) + "' in the header line '" + line + "'");
+        if (!parse_int(words[i], v)) throw Error(where + ": cannot read " + quote(words[i]) + " in the header line " + quote(line));
         d.push_back(v);
       }
-      if (d.size() != 3) throw Error(where + ": the header line '" + line + "' needs 3 dimensions");
-      if (d[0] != d[1] || d[1] != d[2]) throw Error(where + ": only cubic grids are supported ('" + line + "')");
+      if (d.size() != 3) throw Error(where + ": the header line " + quote(line) + " needs 3 dimensions");
+      if (d[0] != d[1] || d[1] != d[2]) throw Error(where + ": only cubic grids are supported (" + quote(line) + ")");
       if (d[0] < 1 || d[0] > kMaxDim) throw Error(where + ": grid size " + std::to_string(d[0]) + " is out of range (1 to " + std::to_string(kMaxDim) + ")");
       dim = int(d[0]);
     } else if (words[0] == "translate") {
@@ -122,10 +122,10 @@ VoxelGrid read_binvox(const fs::path& path) {
       has_translate = true;
     } else if (words[0] == "scale") {
       grid.scale = floats(1)[0];
-      if (!(grid.scale > 0)) throw Error(where + ": the scale must be positive ('" + line + "')");
+      if (!(grid.scale > 0)) throw Error(where + ": the scale must be positive (" + quote(line) + ")");
       has_scale = true;
     } else {
-      throw Error(where + ": unknown header line '" + line.substr(0, 40) + "'");
+      throw Error(where + ": unknown header line " + quote(line, 40));
     }
   }
   if (!dim) throw Error(where + ": the header has no 'dim' line");

@@ -122,7 +122,7 @@ static void read_views(const fs::path& object_dir, int view_count, ObjectEntry& 
       throw Error(where + ": azimuth " + std::to_string(info.azimuth) + ", elevation " + std::to_string(info.elevation) + " are not view " +
                   std::to_string(i) + " of the " + std::to_string(view_count) + "-view set");
     const std::string& image = json_string(v, "image", where);
-    if (!is_plain_name(image)) throw Error(where + ": image '" + image + "' is not a plain file name");
+    if (!is_plain_name(image)) throw Error(where + ": image " + quote(image) + " is not a plain file name");
     fs::path image_path = object_dir / image;
     std::error_code ec;
     if (!fs::is_regular_file(image_path, ec)) throw Error(where + ": image " + image_path.string() + " missing");
@@ -137,7 +137,7 @@ Dataset Dataset::open_store(const fs::path& dir) {
   json index = read_json_file(index_file);
   if (!index.is_object()) throw Error(index_name + ": not a JSON object");
   const std::string& format = json_string(index, "format", index_name);
-  if (format != store::kFormat) throw Error(index_name + ": format '" + format + "', expected '" + store::kFormat + "'");
+  if (format != store::kFormat) throw Error(index_name + ": format " + quote(format) + ", expected '" + store::kFormat + "'");
   int version = json_int(index, "version", index_name);
   if (version != store::kVersion)
     throw Error(index_name + ": version " + std::to_string(version) + ", this program reads version " + std::to_string(store::kVersion));
@@ -159,8 +159,8 @@ Dataset Dataset::open_store(const fs::path& dir) {
     ObjectEntry entry;
     entry.category = json_string(o, "category", where);
     entry.id = json_string(o, "id", where);
-    if (!is_plain_name(entry.category)) throw Error(where + ": category '" + entry.category + "' is not a plain name");
-    if (!is_plain_name(entry.id)) throw Error(where + ": id '" + entry.id + "' is not a plain name");
+    if (!is_plain_name(entry.category)) throw Error(where + ": category " + quote(entry.category) + " is not a plain name");
+    if (!is_plain_name(entry.id)) throw Error(where + ": id " + quote(entry.id) + " is not a plain name");
     try {
       entry.split = parse_split(json_string(o, "split", where));
     } catch (const Error& e) {

@@ -15,9 +15,10 @@ json read_json_file(const fs::path& path) {
   const std::string text = read_file_bytes(path);
   try {
     return json::parse(text);
-  } catch (const json::parse_error& e) {
-    // "[json.exception.parse_error.101] parse error at line 3, column 7: ..." without the
-    // library's tag; the lexer already escapes control characters, so this stays one line.
+  } catch (const json::exception& e) {
+    // "[json.exception.parse_error.101] parse error at line 3, column 7: ..." (or out_of_range:
+    // a number too large for a double) without the library's tag; the lexer already escapes
+    // control characters, so this stays one line.
     std::string what = e.what();
     size_t tag_end = what.find("] ");
     throw Error(path.string() + ": not valid JSON: " + (tag_end == std::string::npos ? what : what.substr(tag_end + 2)));
@@ -65,9 +66,9 @@ bool is_plain_name(std::string_view name) {
 fs::path relative_inside(const std::string& path, const char* key, const std::string& where) {
   fs::path p(path);
   if (path.empty()) throw Error(where + ": '" + key + "' is an empty path");
-  if (p.is_absolute() || p.has_root_path()) throw Error(where + ": '" + key + "' path '" + path + "' is absolute");
+  if (p.is_absolute() || p.has_root_path()) throw Error(where + ": '" + key + "' path " + quote(path) + " is absolute");
   for (const auto& part : p)
-    if (part == "..") throw Error(where + ": '" + key + "' path '" + path + "' goes up with '..'");
+    if (part == "..") throw Error(where + ": '" + key + "' path " + quote(path) + " goes up with '..'");
   return p;
 }
 

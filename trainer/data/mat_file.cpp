@@ -253,7 +253,7 @@ VoxelGrid read_mat_voxels(const fs::path& path) {
   std::string found;
   for (const auto& n : names) {
     if (!found.empty()) found += ", ";
-    found += n;
+    found += quote(n, 40);
   }
   throw Error(file + ": no variable named 'voxel' (" + (found.empty() ? "no variables" : "variables: " + found) + ")");
 }

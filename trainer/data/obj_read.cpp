@@ -59,8 +59,8 @@ class ObjChecker {
       fail(std::string(what) + " has " + std::to_string(words.size() - 1) + " numbers, needs " + std::to_string(needed) + " (file cut off?)");
     for (size_t i = 1; i < words.size(); ++i) {
       float value;
-      if (!parse_float(words[i], value)) fail("cannot read '" + std::string(words[i]) + "' as a number");
-      if (!std::isfinite(value)) fail(std::string(what) + " coordinate '" + std::string(words[i]) + "' is not finite");
+      if (!parse_float(words[i], value)) fail("cannot read " + quote(words[i]) + " as a number");
+      if (!std::isfinite(value)) fail(std::string(what) + " coordinate " + quote(words[i]) + " is not finite");
     }
   }
 
@@ -76,7 +76,7 @@ class ObjChecker {
       size_t n = 0;
       for (size_t start = 0;; ++n) {
         size_t slash = corner.find('/', start);
-        if (n == 3) fail("cannot read face corner '" + std::string(corner) + "'");
+        if (n == 3) fail("cannot read face corner " + quote(corner));
         parts[n] = corner.substr(start, slash == std::string_view::npos ? std::string_view::npos : slash - start);
         if (slash == std::string_view::npos) {
           ++n;
@@ -92,7 +92,7 @@ class ObjChecker {
 
   void index(std::string_view corner, std::string_view text, int64_t count, const char* what) const {
     int64_t i;
-    if (!parse_int(text, i)) fail("cannot read face corner '" + std::string(corner) + "'");
+    if (!parse_int(text, i)) fail("cannot read face corner " + quote(corner));
     if (i == 0) fail(std::string("face refers to ") + what + " 0 (OBJ indices start at 1)");
     if (i > count || -i > count)
       fail(std::string("face refers to ") + what + " " + std::to_string(i) + " of " + std::to_string(count));
@@ -164,7 +164,7 @@ Mesh read_obj(const fs::path& path) {
   // the convex polygons mesh files hold.
   bool ok = tinyobj::LoadObj(&attrib, &shapes, &materials, &warn, &err, &in, &mtl, /*triangulate=*/false,
                              /*default_vcols_fallback=*/false);
-  if (!mtl.missing.empty()) throw Error(where + ": material file '" + mtl.missing + "' not found");
+  if (!mtl.missing.empty()) throw Error(where + ": material file " + quote(mtl.missing) + " not found");
   if (!ok) {
     std::string first = err.substr(0, err.find('\n'));
     throw Error(where + ": " + (first.empty() ? std::string("tinyobjloader could not parse it") : first));
@@ -232,7 +232,7 @@ Mesh read_obj(const fs::path& path) {
         auto [it, fresh] = texture_of.try_emplace(file, int(mesh.textures.size()));
         if (fresh) {
           std::error_code ec;
-          if (!fs::is_regular_file(file, ec)) throw Error(where + ": texture '" + m.diffuse_texname + "' (from " + source + ") not found");
+          if (!fs::is_regular_file(file, ec)) throw Error(where + ": texture " + quote(m.diffuse_texname) + " (from " + source + ") not found");
           try {
             mesh.textures.push_back(read_image(file));
           } catch (const Error& e) {

@@ -41,12 +41,12 @@ class OffLines {
   }
   float number(std::string_view word) const {
     float v;
-    if (!parse_float(word, v)) fail("cannot read '" + std::string(word) + "' as a number");
+    if (!parse_float(word, v)) fail("cannot read " + quote(word) + " as a number");
     return v;
   }
   int64_t count(std::string_view word) const {
     int64_t n;
-    if (!parse_int(word, n) || n < 0) fail("cannot read '" + std::string(word) + "' as a count");
+    if (!parse_int(word, n) || n < 0) fail("cannot read " + quote(word) + " as a count");
     return n;
   }
 
@@ -67,7 +67,7 @@ Mesh read_off(const fs::path& path) {
   // Some writers glue the counts to the keyword ("OFF8 6 0").
   std::string_view keyword = words[0];
   size_t off = keyword.find("OFF");
-  if (off == std::string_view::npos) throw Error(where + ": not an OFF file (it starts with '" + std::string(keyword.substr(0, 40)) + "')");
+  if (off == std::string_view::npos) throw Error(where + ": not an OFF file (it starts with " + quote(keyword, 40) + ")");
   std::string_view prefix = keyword.substr(0, off);
   auto take = [&prefix](std::string_view flag) {
     bool present = prefix.substr(0, flag.size()) == flag;
@@ -78,7 +78,7 @@ Mesh read_off(const fs::path& path) {
   header.uvs = take("ST");
   header.colors = take("C");
   header.normals = take("N");
-  if (!prefix.empty()) throw Error(where + ": unsupported OFF variant '" + std::string(keyword) + "' (only 3-D [ST][C][N]OFF)");
+  if (!prefix.empty()) throw Error(where + ": unsupported OFF variant " + quote(keyword) + " (only 3-D [ST][C][N]OFF)");
   std::vector<std::string_view> counts(words.begin() + 1, words.end());
   if (keyword.size() > off + 3) counts.insert(counts.begin(), keyword.substr(off + 3));
   if (counts.empty() && !lines.next(counts)) throw Error(where + ": the file ends before the vertex and face counts");

@@ -69,7 +69,7 @@ Dataset Dataset::open_pix3d(const fs::path& json_file) {
     };
     ObjectEntry entry;
     entry.category = json_string(r, "category", where);
-    if (!is_plain_name(entry.category)) throw Error(where + ": category '" + entry.category + "' is not a plain name");
+    if (!is_plain_name(entry.category)) throw Error(where + ": category " + quote(entry.category) + " is not a plain name");
     fs::path image = existing("img");
     entry.id = image.stem().string();
     entry.images = {image};

@@ -54,7 +54,7 @@ static std::vector<fs::path> rendering_images(const fs::path& rendering_dir) {
       const std::string& line = lines[n];
       size_t begin = line.find_first_not_of(" \t"), end = line.find_last_not_of(" \t");
       std::string name = line.substr(begin, end + 1 - begin);
-      if (!is_plain_name(name)) throw Error(list.string() + ": line " + std::to_string(n + 1) + ": '" + name + "' is not a plain file name");
+      if (!is_plain_name(name)) throw Error(list.string() + ": line " + std::to_string(n + 1) + ": " + quote(name) + " is not a plain file name");
       fs::path image = rendering_dir / name;
       if (!fs::is_regular_file(image, ec)) throw Error(list.string() + ": line " + std::to_string(n + 1) + ": " + image.string() + " missing");
       images.push_back(image);

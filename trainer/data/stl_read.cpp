@@ -99,7 +99,7 @@ class StlWords {
   void expect(std::string_view keyword, const char* inside) {
     std::string_view word;
     if (!next(word)) cut_off(inside);
-    if (word != keyword) fail("expected '" + std::string(keyword) + "', found '" + std::string(word.substr(0, 40)) + "'");
+    if (word != keyword) fail("expected '" + std::string(keyword) + "', found " + quote(word, 40));
   }
   float number(const char* inside) {
     std::string_view word;
@@ -127,11 +127,11 @@ Mesh read_ascii_stl(std::string_view text, const std::string& where) {
   StlWords words(text, where);
   std::string_view word;
   while (words.next(word)) {  // one or more solids
-    if (word != "solid") words.fail("expected 'solid', found '" + std::string(word.substr(0, 40)) + "'");
+    if (word != "solid") words.fail("expected 'solid', found " + quote(word, 40));
     while (true) {
       if (!words.next(word)) words.cut_off("a solid (no 'endsolid')");
       if (word == "endsolid") break;
-      if (word != "facet") words.fail("expected 'facet' or 'endsolid', found '" + std::string(word.substr(0, 40)) + "'");
+      if (word != "facet") words.fail("expected 'facet' or 'endsolid', found " + quote(word, 40));
       words.expect("normal", "a facet");
       glm::vec3 normal;
       for (int i = 0; i < 3; ++i) normal[i] = words.number("a facet");
@@ -141,7 +141,7 @@ Mesh read_ascii_stl(std::string_view text, const std::string& where) {
       while (true) {
         if (!words.next(word)) words.cut_off("a facet");
         if (word == "endloop") break;
-        if (word != "vertex") words.fail("expected 'vertex' or 'endloop', found '" + std::string(word.substr(0, 40)) + "'");
+        if (word != "vertex") words.fail("expected 'vertex' or 'endloop', found " + quote(word, 40));
         glm::vec3 p;
         for (int i = 0; i < 3; ++i) p[i] = words.number("a facet");
         loop.push_back(p);

@@ -77,14 +77,14 @@ int64_t metadata_int(const Checkpoint& c, const char* key) {
   int64_t v = 0;
   auto [end, ec] = std::from_chars(text.data(), text.data() + text.size(), v);
   if (ec != std::errc() || end != text.data() + text.size() || v < 0)
-    throw Error(c.path.string() + ": metadata '" + key + "' is \"" + text.substr(0, 40) + "\", not a count");
+    throw Error(c.path.string() + ": metadata '" + key + "' is " + quote(text, 40) + ", not a count");
   return v;
 }
 
 json metadata_json(const Checkpoint& c, const char* key) {
   try {
     return json::parse(metadata(c, key));
-  } catch (const json::parse_error&) {
+  } catch (const json::exception&) {  // a parse error, or a number past a double's range
     throw Error(c.path.string() + ": metadata '" + key + "' is not valid JSON");
   }
 }

@@ -94,7 +94,7 @@ class Reader {
   // Refuses the keys that nothing read.
   void finish() const {
     for (const auto& [key, value] : j_.items())
-      if (!seen_.count(key)) throw Error(where_ + ": unknown key '" + name(key) + "'");
+      if (!seen_.count(key)) throw Error(where_ + ": unknown key " + quote(name(key)));
   }
   std::string name(const std::string& key) const { return path_.empty() ? key : path_ + "." + key; }
 
