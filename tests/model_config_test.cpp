@@ -139,6 +139,10 @@ TEST_CASE("a config file overrides its base preset field by field", "[config]") 
 
   const std::string bad_base = write_file(dir, "c.json", R"({"base": "huge"})").string();
   CHECK_THROWS_WITH(preset(bad_base), bad_base + ": 'base' must name a preset (paper, pix2vox, small), not \"huge\"");
+  // A config names no files: a base that is another config file, even a valid one, is refused.
+  const std::string a_file = (dir / "a.json").string();
+  const std::string file_base = write_file(dir, "g.json", nlohmann::json{{"base", a_file}}.dump()).string();
+  CHECK_THROWS_WITH(preset(file_base), file_base + ": 'base' must name a preset (paper, pix2vox, small), not " + nlohmann::json(a_file).dump());
   const std::string unknown = write_file(dir, "d.json", R"({"training": {"optimiser": {}}})").string();
   CHECK_THROWS_WITH(preset(unknown), unknown + ": unknown key 'training.optimiser'");
   const std::string broken = write_file(dir, "e.json", "{\"batch\": }").string();
