@@ -1,9 +1,10 @@
 #!/usr/bin/env bash
 # `nvs eval` as a user runs it: a tiny 3d-nvs run and a tiny pix2vox run on a tiny generated
 # dataset, evaluated on the test split (the threshold chosen on the validation split): the
-# report, its figures, the JSON with every number of the table; and the refusals: no model, a
-# model of the wrong mode on either side, models of different view sets, an empty split, a
-# threshold outside the protocol's.
+# report, its figures, the JSON with every number of the table; Pix3D's real-image protocol on a
+# fixture in its layout made from the test objects (tests/make_pix3d_fixture.py); and the
+# refusals: no model, a model of the wrong mode on either side, models of different view sets,
+# an empty split, a threshold outside the protocol's, Pix3D with the wrong flags.
 set -euo pipefail
 source "$(dirname "$0")/cli_lib.sh"
 
@@ -33,6 +34,27 @@ grep -q "^| \*\*overall\*\* | $objects |" "$r/report.md" || fail "the table's ob
 run "$d/log" eval --checkpoint "$d/nvs/last.safetensors" --data "$d/data" --bases 1 --out "$d/e2" --json "$d/e2.json" --threshold 0.5
 grep -q '"threshold": 0.5' "$d/e2.json" || fail "--threshold 0.5 not reported"
 grep -q "given by --threshold" "$d/e2/report.md" || fail "threshold source"
+
+# Pix3D: photographs of each test object at views 0 and 2 of the model's 3 (view 1 unavailable),
+# a second photograph at view 0 of the first object and a model seen from one view only, both
+# left out; every selector chooses among the available views.
+python3 "$(dirname "$0")/make_pix3d_fixture.py" "$d/data" "$d/pix3d" 0,2 >/dev/null
+tests=$(grep -c '"split": "test"' "$d/data/index.json")
+run "$d/log" eval --run "$d/nvs" --pix3d "$d/pix3d" --out "$d/e3"
+cat "$d/log"
+grep -q "eval: pix3d: $((2 * tests)) photographs of $tests 3D models at 3 views (left out: 1 at a view taken already, 1 model(s) seen from one view only)" "$d/log" ||
+  fail "pix3d summary line"
+grep -q '"split": "pix3d"' "$d/e3/eval.json" || fail "pix3d split"
+grep -q "0.3: Pix3D has no validation split" "$d/e3/report.md" || fail "pix3d threshold source"
+python3 - "$d/e3/eval.json" <<'PY' || fail "a selector chose an unavailable view, or the rank curve is not over the 2 available views"
+import json, sys
+j = json.load(open(sys.argv[1]))
+assert all(c[1] == 0 for c in j["view_choice"].values()), j["view_choice"]
+assert len(j["rank_curve"]) == 2 and "rank-3" not in j["methods"], j["rank_curve"]
+PY
+refused "eval: give the images as one of --data DIR or --pix3d DIR" eval --run "$d/nvs"
+refused ".*/data: not a Pix3D dataset" eval --run "$d/nvs" --pix3d "$d/data"
+refused "eval: --pix2vox compares fixed view pairs" eval --run "$d/nvs" --pix2vox "$d/p2v" --pix3d "$d/pix3d"
 
 refused "eval: give the model as one of --run RUN or --checkpoint CKPT" eval --data "$d/data"
 refused ".*/p2v/best.safetensors: a pix2vox model; --run/--checkpoint takes a 3d-nvs model" eval --run "$d/p2v" --data "$d/data"

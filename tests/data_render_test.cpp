@@ -123,7 +123,7 @@ TEST_CASE("view table: 24 views, the first 11 without diametric opposites, neare
     for (size_t j = 0; j < 11; ++j)
       CHECK(glm::dot(camera_position(v24[i], 1), camera_position(v24[j], 1)) > -0.999f);  // no opposite pair among the 11
   for (size_t i = 0; i < 24; ++i) {
-    CHECK(nearest_view(camera_position(v24[i], 2.5f), 24) == int(i));
+    CHECK(nearest_view(camera_position(v24[i], 2.5f), v24) == int(i));
     glm::vec3 up = camera_up(v24[i]);
     CHECK(std::fabs(glm::dot(up, camera_position(v24[i], 1))) < 1e-5f);  // up is in the image plane, also at the poles
   }

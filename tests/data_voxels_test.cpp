@@ -365,3 +365,29 @@ TEST_CASE("voxel_mesh gives the outward faces of the occupied cells", "[voxels]"
     CHECK(voxelize(m, 10).occupied == g.occupied);
   }
 }
+
+TEST_CASE("resample: coarser by an integer factor keeps any occupied cell, otherwise the cell under each centre", "[voxels]") {
+  VoxelGrid g = VoxelGrid::empty(8);
+  g.translate = glm::vec3(-1.0f), g.scale = 2.0f;
+  g.occupied[g.index(0, 0, 0)] = 1;  // one fine cell: its coarse cell at 4^3 and 2^3
+  g.occupied[g.index(7, 5, 2)] = 1;
+  VoxelGrid c = resample(g, 4);
+  CHECK(c.dim == 4);
+  CHECK(c.translate == g.translate);
+  CHECK(c.scale == g.scale);
+  CHECK(c.count() == 2);
+  CHECK(c.at(0, 0, 0));
+  CHECK(c.at(3, 2, 1));
+  CHECK(resample(g, 2).count() == 2);
+  CHECK(resample(g, 8).occupied == g.occupied);
+  // Finer, or a ratio that is not an integer: nearest. 8 -> 16 doubles every cell.
+  VoxelGrid f = resample(g, 16);
+  CHECK(f.count() == 16);
+  CHECK(f.at(1, 1, 1));
+  CHECK(f.at(15, 11, 5));
+  VoxelGrid n = resample(g, 3);  // centres at 1.33, 4, 6.67 of 8: cells 1, 4, 6
+  CHECK(n.count() == 0);
+  g.occupied[g.index(6, 4, 1)] = 1;
+  CHECK(resample(g, 3).count() == 1);
+  CHECK(resample(g, 3).at(2, 1, 0));
+}

@@ -64,6 +64,33 @@ TEST_CASE("Each selector picks its view of a known case", "[eval]") {
   CHECK(chosen_view("oracle", record(0, {1, 0, 0}, {0.2, 0.6, 0.6}), 0, views) == 1);
 }
 
+TEST_CASE("With some views unavailable (Pix3D) every selector chooses among the available ones", "[eval]") {
+  const auto views = data::view_set(11).first(4);
+  // View 2 is the most probable and the best by IoU, but there is no photograph of it.
+  BaseRecord r = record(0, {0.1f, 0.2f, 0.6f, 0.1f}, {0.3, 0.5, 0.9, 0.4});
+  r.available = {1, 1, 0, 1};
+  CHECK(ranking(r) == std::vector<int>{1, 0, 3});
+  CHECK(method_iou("3d-nvs", r, 1, views) == 0.5);
+  CHECK(method_iou("rank-3", r, 1, views) == 0.4);
+  CHECK_THROWS_WITH(method_iou("rank-4", r, 1, views), Catch::Contains("no rank-4 among 3 views"));
+  CHECK(method_iou("random", r, 1, views) == Approx(0.45));  // views 1 and 3
+  CHECK(method_iou("oracle", r, 1, views) == 0.5);
+  // From view 0 (azimuth 0, the equator) view 2 is 120 degrees away, view 1 60 and view 3 30.
+  CHECK(farthest_view(0, views) == 2);
+  CHECK(chosen_view("farthest", r, 1, views) == 1);
+  // The summary's methods and rank curve stop at the ranks every record has.
+  ObjectRecord o{"chair", "a", {r}};
+  const nlohmann::ordered_json j = summarize({o}, views, SummaryOptions{});
+  CHECK(j["rank_curve"].size() == 3);
+  CHECK(!j["methods"].contains("rank-4"));
+  CHECK(j["view_choice"]["chair"] == nlohmann::ordered_json{0, 1, 0, 0});
+  // The base views of such an object are its available ones.
+  data::ObjectEntry e{.category = "chair", .id = "a"};
+  e.available = {0, 1, 1, 0};
+  CHECK(base_sample(e, 4, 0) == std::vector<int>{1, 2});
+  CHECK(base_sample(e, 4, 1) == std::vector<int>{1, 2});
+}
+
 TEST_CASE("The bootstrap interval of a mean: hand-computable cases", "[eval]") {
   const std::vector<double> same{0.3, 0.3, 0.3};
   const Interval a = bootstrap_mean(same, std::vector<int>(3, 0), 200, 1);

@@ -1,7 +1,8 @@
 // `nvs eval`: a trained 3D-NVS model on a split of a dataset against the baselines of the paper
 // (DESIGN.md section 7): the JSON of every number, report.md and its figures, and the table on
 // stdout. The threshold IoU is reported at is chosen on the validation split (or given), never
-// on the split evaluated.
+// on the split evaluated. With --pix3d, the paper's real-image experiment: Pix3D's photographs
+// at the views they map to (pix3d_views.hpp), every selector choosing among the available ones.
 #include <csignal>
 #include <cstdio>
 #include <filesystem>
@@ -13,6 +14,7 @@
 #include "engine/error.hpp"
 #include "progress.hpp"
 #include "trainer/data/file_io.hpp"
+#include "trainer/data/pix3d_views.hpp"
 #include "trainer/eval/evaluate.hpp"
 #include "trainer/eval/figures.hpp"
 #include "trainer/eval/report.hpp"
@@ -29,7 +31,7 @@ std::atomic<bool> g_stop{false};
 void on_interrupt(int) { g_stop = true; }
 
 struct EvalArgs {
-  std::string run, checkpoint, pix2vox, data, split = "test", out, json;
+  std::string run, checkpoint, pix2vox, data, pix3d, split = "test", out, json;
   int bases = 0, samples = 4;
   double threshold = 0;
 };
@@ -71,6 +73,8 @@ std::string describe(const LoadedModel& m) {
 
 void evaluate(const EvalArgs& a, const std::string& device) {
   if (a.run.empty() == a.checkpoint.empty()) throw Error("eval: give the model as one of --run RUN or --checkpoint CKPT");
+  if (a.data.empty() == a.pix3d.empty()) throw Error("eval: give the images as one of --data DIR or --pix3d DIR");
+  if (!a.pix3d.empty() && !a.pix2vox.empty()) throw Error("eval: --pix2vox compares fixed view pairs, which Pix3D's photographs do not cover; not with --pix3d");
   const data::Split split = data::parse_split(a.split);
   const fs::path ckpt_path = checkpoint_of(a.run.empty() ? a.checkpoint : a.run);
   const fs::path out = !a.out.empty() ? fs::path(a.out) : !a.run.empty() ? fs::path(a.run) / "eval" : fs::path("eval");
@@ -97,19 +101,27 @@ void evaluate(const EvalArgs& a, const std::string& device) {
                   std::to_string(pc.image_size) + " px, " + std::to_string(pc.voxel_dim) + "^3) differ from the 3d-nvs model's (" +
                   std::to_string(config.views) + ", " + std::to_string(config.image_size) + " px, " + std::to_string(config.voxel_dim) + "^3)");
   }
-  const data::Dataset dataset = data::Dataset::open(a.data);
-  if (dataset.view_count() < config.views)
+  const data::Dataset dataset = data::Dataset::open(a.pix3d.empty() ? a.data : a.pix3d);
+  if (!a.pix3d.empty() && dataset.layout() != "pix3d") throw Error(a.pix3d + ": not a Pix3D dataset (no pix3d.json)");
+  if (a.pix3d.empty() && dataset.view_count() < config.views)
     throw Error(a.data + ": objects have " + std::to_string(dataset.view_count()) + " views; the model (" + ckpt_path.string() +
                 ") chooses among " + std::to_string(config.views));
   const std::span<const data::View> views = data::view_set(24).first(size_t(config.views));
-  const std::vector<data::ObjectEntry> objects = dataset.split_with_views(split, config.views);
+  fs::create_directories(out);
+  std::optional<data::Pix3dViews> pix3d;
+  if (!a.pix3d.empty()) {
+    pix3d = data::prepare_pix3d_views(dataset, config.views, config.image_size, config.voxel_dim, out / "pix3d-views");
+    std::fprintf(stderr, "eval: pix3d: %zu photographs of %zu 3D models at %d views (left out: %zu at a view taken already, %zu model(s) seen from one view only)\n",
+                 pix3d->photographs, pix3d->objects.size(), config.views, pix3d->same_view, pix3d->single_view);
+    if (pix3d->objects.empty()) throw Error(a.pix3d + ": no 3D model has photographs at two different views of the model's " + std::to_string(config.views));
+  }
+  const std::vector<data::ObjectEntry> objects = pix3d ? pix3d->objects : dataset.split_with_views(split, config.views);
   if (objects.empty()) throw Error(a.data + ": the " + a.split + " split has no objects");
   auto pointers = [](const std::vector<data::ObjectEntry>& v) {
     std::vector<const data::ObjectEntry*> p;
     for (const data::ObjectEntry& e : v) p.push_back(&e);
     return p;
   };
-  fs::create_directories(out);
   std::signal(SIGINT, on_interrupt);
 
   auto run = [&](const std::vector<data::ObjectEntry>& objs, const std::string& label, int samples) {
@@ -123,7 +135,9 @@ void evaluate(const EvalArgs& a, const std::string& device) {
     return r;
   };
   std::string threshold_source = "given by --threshold";
-  if (!threshold) {
+  if (!threshold && pix3d) {
+    threshold = 1, threshold_source = "0.3: Pix3D has no validation split";
+  } else if (!threshold) {
     const std::vector<data::ObjectEntry> val = dataset.split_with_views(data::Split::Val, config.views);
     if (val.empty() || split == data::Split::Val) {
       threshold = 1, threshold_source = split == data::Split::Val ? "0.3: the validation split is the one evaluated" : "0.3: no validation split";
@@ -132,12 +146,19 @@ void evaluate(const EvalArgs& a, const std::string& device) {
       threshold_source = "best for 3d-nvs on the " + std::to_string(val.size()) + " validation objects";
     }
   }
-  const eval::Records records = run(objects, "eval: " + a.split, a.samples);
+  const std::string split_name = pix3d ? "pix3d" : a.split;
+  const eval::Records records = run(objects, "eval: " + split_name, a.samples);
   eval::SummaryOptions so;
-  so.split = a.split, so.threshold = *threshold, so.pix2vox = p2v.has_value();
-  const nlohmann::ordered_json summary = eval::summarize(records.objects, views, so);
+  so.split = split_name, so.threshold = *threshold, so.pix2vox = p2v.has_value();
+  nlohmann::ordered_json summary = eval::summarize(records.objects, views, so);
+  std::string data_line = a.data;
+  if (pix3d) {
+    summary["pix3d"] = {{"photographs", pix3d->photographs}, {"same_view_left_out", pix3d->same_view}, {"single_view_models_left_out", pix3d->single_view}};
+    data_line = a.pix3d + " (" + std::to_string(pix3d->photographs) + " photographs of " + std::to_string(pix3d->objects.size()) +
+                " 3D models at the views they map to; each selector chooses among a model's available views)";
+  }
 
-  eval::ReportInfo info{describe(nvs), p2v ? describe(*p2v) : "", a.data, threshold_source, {}};
+  eval::ReportInfo info{describe(nvs), p2v ? describe(*p2v) : "", data_line, threshold_source, {}};
   data::write_png(eval::rank_curve_figure(summary), out / "rank_curve.png");
   data::write_png(eval::view_choice_figure(summary, views), out / "view_choice.png");
   info.figures = {"rank_curve.png", "view_choice.png"};
@@ -159,7 +180,8 @@ void add_eval(CLI::App& app, Common& common) {
   auto a = std::make_shared<EvalArgs>();
   cmd->add_option("--run", a->run, "A run directory of nvs train (its best.safetensors)");
   cmd->add_option("--checkpoint", a->checkpoint, "A 3d-nvs checkpoint")->check(CLI::ExistingFile);
-  cmd->add_option("--data", a->data, "Dataset (nvs data make's store, R2N2's folders)")->required();
+  cmd->add_option("--data", a->data, "Dataset (nvs data make's store, R2N2's folders)");
+  cmd->add_option("--pix3d", a->pix3d, "Pix3D (its directory or pix3d.json): real photographs at the views they map to, instead of --data");
   cmd->add_option("--split", a->split, "train, val or test")->default_val("test");
   cmd->add_option("--out", a->out, "Report directory (default: RUN/eval, or eval)");
   cmd->add_option("--json", a->json, "The numbers as JSON (default: OUT/eval.json)");

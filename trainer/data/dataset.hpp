@@ -39,6 +39,9 @@ struct ObjectEntry {
   std::vector<std::filesystem::path> images;  // one per view, in view order
   std::vector<ViewInfo> views;                // same length as images
   std::optional<std::filesystem::path> mask;  // Pix3D: the object's mask
+  // Per view, whether it has an image (Pix3D's photographs cover some views of a model only,
+  // pix3d_views.hpp); empty: every view has one.
+  std::vector<uint8_t> available;
 };
 
 class Dataset {

@@ -30,7 +30,7 @@ static ViewInfo view_from_camera(glm::vec3 p) {
   v.azimuth = float(azimuth);
   v.elevation = float(std::asin(std::clamp(double(p.y) / d, -1.0, 1.0)) * kDegrees);
   v.distance = float(d);
-  v.view_index = nearest_view(p, 11);
+  v.view_index = nearest_view(p, view_set(11));
   return v;
 }
 

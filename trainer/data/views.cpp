@@ -53,12 +53,11 @@ glm::mat4 projection_matrix(const Camera& cam, float near, float far) {
   return p;
 }
 
-int nearest_view(glm::vec3 position, int count) {
-  auto views = view_set(count);
+int nearest_view(glm::vec3 position, std::span<const View> views) {
   glm::vec3 dir = glm::normalize(position);
   int best = 0;
   float best_dot = -2;
-  for (int i = 0; i < count; ++i) {
+  for (int i = 0; i < int(views.size()); ++i) {
     float d = glm::dot(dir, camera_position(views[size_t(i)], 1.0f));
     if (d > best_dot + 1e-6f) best_dot = d, best = i;
   }

@@ -28,7 +28,8 @@ glm::mat4 view_matrix(const View& v, const Camera& cam);  // world -> camera (ri
 // Camera -> Vulkan clip space (y down in the image, depth 0..1), square image.
 glm::mat4 projection_matrix(const Camera& cam, float near = 0.05f, float far = 10.0f);
 
-// The index in view_set(count) of the view nearest in direction to a camera position.
-int nearest_view(glm::vec3 camera_position, int count);
+// The index in `views` (a view set, or its first entries: a model's) of the view nearest in
+// direction to a camera position; ties by index.
+int nearest_view(glm::vec3 camera_position, std::span<const View> views);
 
 }  // namespace nvs::data

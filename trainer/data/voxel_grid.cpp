@@ -14,6 +14,24 @@ VoxelGrid VoxelGrid::empty(int dim) {
   return g;
 }
 
+VoxelGrid resample(const VoxelGrid& grid, int dim) {
+  VoxelGrid out = VoxelGrid::empty(dim);
+  out.translate = grid.translate, out.scale = grid.scale;
+  if (grid.dim % dim == 0) {
+    const int f = grid.dim / dim;
+    for (int x = 0; x < grid.dim; ++x)
+      for (int y = 0; y < grid.dim; ++y)
+        for (int z = 0; z < grid.dim; ++z)
+          if (grid.at(x, y, z)) out.occupied[out.index(x / f, y / f, z / f)] = 1;
+    return out;
+  }
+  auto source = [&](int i) { return std::min(grid.dim - 1, int((i + 0.5) * grid.dim / dim)); };
+  for (int x = 0; x < dim; ++x)
+    for (int y = 0; y < dim; ++y)
+      for (int z = 0; z < dim; ++z) out.occupied[out.index(x, y, z)] = grid.at(source(x), source(y), source(z)) ? 1 : 0;
+  return out;
+}
+
 size_t VoxelGrid::count() const { return size_t(std::count_if(occupied.begin(), occupied.end(), [](uint8_t v) { return v != 0; })); }
 
 Mesh voxel_mesh(const VoxelGrid& grid, glm::vec3 color) {

@@ -38,6 +38,11 @@ enum class Fill {
 // overlapping closed parts, small holes and non-manifold edges do not flip whole rows.
 VoxelGrid voxelize(const Mesh& mesh, int dim = 32, Fill fill = Fill::Interior);
 
+// The grid at another resolution over the same cube. Coarser by an integer factor: a cell is
+// occupied where any of the finer cells it covers is (thin parts stay, as in binvox's own
+// downsampling); otherwise each cell takes the cell of the grid under its centre.
+VoxelGrid resample(const VoxelGrid& grid, int dim);
+
 VoxelGrid read_binvox(const std::filesystem::path& path);
 // Written to a temporary name and renamed.
 void write_binvox(const VoxelGrid& grid, const std::filesystem::path& path);

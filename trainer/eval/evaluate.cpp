@@ -13,6 +13,10 @@ namespace nvs::eval {
 std::vector<int> base_sample(const data::ObjectEntry& object, int views, int n) {
   std::vector<int> all(static_cast<size_t>(views));
   std::iota(all.begin(), all.end(), 0);
+  if (!object.available.empty()) {
+    std::erase_if(all, [&](int v) { return !object.available[size_t(v)]; });
+    return all;
+  }
   if (n <= 0 || n >= views) return all;
   data::SeededRandom draw(data::mix_seed({data::object_hash(object.category, object.id), 0x6261736573ull}));  // "bases"
   for (size_t i = 0; i + 1 < all.size(); ++i) std::swap(all[i], all[i + size_t(draw.below(all.size() - i))]);
@@ -76,6 +80,7 @@ Records record(Context& ctx, model::NvsModel& nvs, model::NvsModel* pix2vox, con
         BaseRecord r;
         r.base = base[size_t(b)];
         r.p.assign(p.begin() + b * V, p.begin() + (b + 1) * V);
+        r.available = slot->batch.objects[size_t(b)]->available;
         for (int i = 0; i < V; ++i) {
           ByThreshold iou{};
           for (size_t k = 0; k < kThresholds.size(); ++k) iou[k] = train::voxel_iou(volume(v, i, V), target, kThresholds[k]);

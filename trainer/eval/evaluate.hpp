@@ -16,7 +16,8 @@
 namespace nvs::eval {
 
 // The base views evaluated for an object: all `views` when n is 0 or at least views, else n of
-// them fixed by the object's name (the same in every run, for every model).
+// them fixed by the object's name (the same in every run, for every model). An object with
+// some views unavailable (Pix3D) has each available view as a base.
 std::vector<int> base_sample(const data::ObjectEntry& object, int views, int n);
 
 // What a figure of sample rows needs: one (object, base)'s record and every pair's volume.

@@ -117,8 +117,8 @@ data::Image sample_rows_figure(Context& ctx, std::span<const Sample> samples, st
     const int y0 = int(s) * 2 * (kTile + kLabel);
     data::paste_on_white(im, resized(data::read_image(smp.object->images[size_t(smp.record.base)]), kTile), 0, y0 + kLabel);
     text(m, smp.object->category + " base " + std::to_string(smp.record.base), 2, y0 + 12, 0.35);
-    const std::vector<int> order = ranking(smp.record.p);
-    for (int r = 0; r < V; ++r) {
+    const std::vector<int> order = ranking(smp.record);  // the available views only (Pix3D)
+    for (int r = 0; r < int(order.size()); ++r) {
       const int v = order[size_t(r)], x = (r + 1) * kTile;
       data::paste_on_white(im, resized(data::read_image(smp.object->images[size_t(v)]), kTile), x, y0 + kLabel);
       char label[48];

@@ -39,13 +39,19 @@ std::vector<int> ranking(std::span<const float> p) {
   return r;
 }
 
-int farthest_view(int base, std::span<const data::View> views) {
+std::vector<int> ranking(const BaseRecord& r) {
+  std::vector<int> order = ranking(r.p);
+  if (!r.available.empty()) std::erase_if(order, [&](int v) { return !r.available[size_t(v)]; });
+  return order;
+}
+
+int farthest_view(int base, std::span<const data::View> views, std::span<const uint8_t> available) {
   const glm::vec3 from = data::camera_position(views[size_t(base)], 1.0f);
   int best = -1;
   float lowest = 2.0f;
   for (size_t i = 0; i < views.size(); ++i) {
     const float c = glm::dot(from, data::camera_position(views[i], 1.0f));
-    if (int(i) != base && c < lowest - 1e-6f) lowest = c, best = int(i);
+    if (int(i) != base && (available.empty() || available[i]) && c < lowest - 1e-6f) lowest = c, best = int(i);
   }
   return best;
 }
@@ -56,19 +62,20 @@ int fixed_partner(std::string_view category, std::string_view id, int base, int 
 }
 
 int chosen_view(std::string_view method, const BaseRecord& r, size_t t, std::span<const data::View> views) {
-  if (method == "3d-nvs") return ranking(r.p).front();
-  if (method == "farthest") return farthest_view(r.base, views);
+  const std::vector<int> ranked = ranking(r);
+  if (method == "3d-nvs") return ranked.front();
+  if (method == "farthest") return farthest_view(r.base, views, r.available);
   if (method == "single-view") return r.base;
   if (method == "oracle") {
-    int best = 0;
-    for (size_t i = 1; i < r.iou.size(); ++i)
-      if (r.iou[i][t] > r.iou[size_t(best)][t]) best = int(i);
+    int best = ranked.front();
+    for (int i : ranked)
+      if (r.iou[size_t(i)][t] > r.iou[size_t(best)][t] || (r.iou[size_t(i)][t] == r.iou[size_t(best)][t] && i < best)) best = i;
     return best;
   }
   if (method.substr(0, kRankPrefix.size()) == kRankPrefix) {
     const int k = std::stoi(std::string(method.substr(kRankPrefix.size())));
-    if (k < 1 || size_t(k) > r.p.size()) throw Error("eval: no " + std::string(method) + " among " + std::to_string(r.p.size()) + " views");
-    return ranking(r.p)[size_t(k - 1)];
+    if (k < 1 || size_t(k) > ranked.size()) throw Error("eval: no " + std::string(method) + " among " + std::to_string(ranked.size()) + " views");
+    return ranked[size_t(k - 1)];
   }
   throw Error("eval: '" + std::string(method) + "' picks no single view");
 }
@@ -76,9 +83,11 @@ int chosen_view(std::string_view method, const BaseRecord& r, size_t t, std::spa
 double method_iou(std::string_view method, const BaseRecord& r, size_t t, std::span<const data::View> views) {
   if (method == "random") {
     double sum = 0;
+    int n = 0;
     for (size_t i = 0; i < r.iou.size(); ++i)
-      if (int(i) != r.base) sum += r.iou[i][t];
-    return sum / double(r.iou.size() - 1);
+      if (int(i) != r.base && (r.available.empty() || r.available[i])) sum += r.iou[i][t], ++n;
+    if (n == 0) throw Error("eval: a base record with no other view available");
+    return sum / double(n);
   }
   if (method == "pix2vox-fixed") {
     if (!r.fixed) throw Error("eval: no pix2vox-fixed reconstruction in the records");
@@ -116,7 +125,11 @@ Interval bootstrap_mean(std::span<const double> values, std::span<const int> str
 nlohmann::ordered_json summarize(const std::vector<ObjectRecord>& records, std::span<const data::View> views, const SummaryOptions& o) {
   if (records.empty()) throw Error("eval: the " + o.split + " split has no objects");
   const int V = int(views.size());
-  const std::vector<std::string> methods = method_names(V, o.pix2vox);
+  // The ranks every record has: V, or fewer where some views have no image (Pix3D).
+  size_t ranks = size_t(V);
+  for (const ObjectRecord& r : records)
+    for (const BaseRecord& b : r.bases) ranks = std::min(ranks, ranking(b).size());
+  const std::vector<std::string> methods = method_names(int(ranks), o.pix2vox);
   std::vector<std::string> categories;
   for (const ObjectRecord& r : records) {
     if (r.bases.empty()) throw Error("eval: object " + r.category + "/" + r.id + " has no base view evaluated");
@@ -181,8 +194,8 @@ nlohmann::ordered_json summarize(const std::vector<ObjectRecord>& records, std::
   j["paired_differences"] = paired;
 
   nlohmann::ordered_json curve = nlohmann::ordered_json::array();
-  for (int k = 0; k < V; ++k)
-    curve.push_back(mean(per_object([&](const BaseRecord& b) { return b.iou[size_t(ranking(b.p)[size_t(k)])][o.threshold]; })));
+  for (size_t k = 0; k < ranks; ++k)
+    curve.push_back(mean(per_object([&](const BaseRecord& b) { return b.iou[size_t(ranking(b)[k])][o.threshold]; })));
   j["rank_curve"] = curve;
   j["selection_accuracy"] = mean(per_object([&](const BaseRecord& b) {
     const int choice = chosen_view("3d-nvs", b, o.threshold, views);

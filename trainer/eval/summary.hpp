@@ -28,6 +28,9 @@ struct BaseRecord {
   std::vector<float> p;           // NVS-Net's probabilities over the V views
   std::vector<ByThreshold> iou;   // V: the reconstruction of the pair (base, i)
   std::optional<ByThreshold> fixed;  // pix2vox-fixed: the Pix2Vox-style model on (base, fixed_partner)
+  // Per view, whether there is an image to take (Pix3D's photographs cover some views only; the
+  // selectors choose among those, as the paper's argmax_i A_i p_i); empty: every view.
+  std::vector<uint8_t> available;
 };
 
 struct ObjectRecord {
@@ -44,16 +47,19 @@ std::vector<std::string> method_names(int views, bool pix2vox);
 
 // p's views from the most to the least probable; ties by index.
 std::vector<int> ranking(std::span<const float> p);
+// The record's available views (all when `available` is empty) by p, most probable first.
+std::vector<int> ranking(const BaseRecord& r);
 // The view farthest from `base` on the sphere (the smallest cosine between the camera
-// directions); ties by index.
-int farthest_view(int base, std::span<const data::View> views);
+// directions) among the available ones (empty: all); ties by index.
+int farthest_view(int base, std::span<const data::View> views, std::span<const uint8_t> available = {});
 // The other view the pix2vox-fixed comparison pairs with `base` for this object: fixed by the
 // object's name and the base, so every run and every model sees the same pairs.
 int fixed_partner(std::string_view category, std::string_view id, int base, int views);
 // The view a selector picks (not for random or pix2vox-fixed, which are no single view of this
 // model); the oracle's is the best by IoU at threshold t, ties by index.
 int chosen_view(std::string_view method, const BaseRecord& r, size_t t, std::span<const data::View> views);
-// A selector's IoU on one base record at threshold t.
+// A selector's IoU on one base record at threshold t; random's is the mean over the available
+// views other than the base.
 double method_iou(std::string_view method, const BaseRecord& r, size_t t, std::span<const data::View> views);
 
 struct Interval {
