@@ -53,7 +53,10 @@ add_test(NAME cli.sync_validation COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli_sync_v
 add_test(NAME cli.kill COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli_kill.sh $<TARGET_FILE:nvs>)
 add_test(NAME cli.resources COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli_resources.sh $<TARGET_FILE:nvs>)
 set_tests_properties(cli.resources PROPERTIES SKIP_RETURN_CODE 77)
-add_test(NAME bench.json COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/bench_json.sh $<TARGET_FILE:nvs-bench>)
 set_tests_properties(cli.devices_json cli.unknown_device cli.unknown_device_index cli.unknown_flag cli.tensor_over_limit
-  cli.selftest_then_cache_hits cli.unwritable_cache_dir cli.data_make cli.train cli.infer cli.eval cli.sync_validation cli.kill cli.resources bench.json
+  cli.selftest_then_cache_hits cli.unwritable_cache_dir cli.data_make cli.train cli.infer cli.eval cli.sync_validation cli.kill cli.resources
   PROPERTIES ENVIRONMENT "${NVS_TEST_ENV};NVS_FIGURES=${CMAKE_BINARY_DIR}/figures" FIXTURES_REQUIRED shader_cache)
+if(TARGET nvs-bench)  # not in the sanitizer build (scripts/reliability.sh)
+  add_test(NAME bench.json COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/bench_json.sh $<TARGET_FILE:nvs-bench>)
+  set_tests_properties(bench.json PROPERTIES ENVIRONMENT "${NVS_TEST_ENV}" FIXTURES_REQUIRED shader_cache)
+endif()
