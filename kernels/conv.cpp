@@ -146,6 +146,7 @@ struct Conv::Impl {
 
   bool texel() const { return variant == GemmVariant::Texel; }
   void plan();
+  void compact_columns(Pass& pass, const Layout& l, const Axes& lo, const Axes& box) const;
   void finish(Pass& pass, Layout& b_layout);
   std::string shapes() const;
   void check(const char* pass, const char* what, const Tensor& t, const Shape& want) const;
@@ -205,6 +206,7 @@ void Conv::Impl::plan() {
   fwd.push.om = int32_t(prod(G.out)), fwd.push.ob = int32_t(G.cout * prod(G.out));
   fwd.push.oz = int32_t(G.out[1] * G.out[2]), fwd.push.oy = int32_t(G.out[2]), fwd.push.ox = 1, fwd.push.batch = int32_t(G.batch);
   wgt.b_start = fwd.b_start;  // the weight pass reads x at the same offsets (below)
+  if (interleave) compact_columns(fwd, X, {0, 0, 0}, G.out);  // output o is grid point o
   finish(fwd, X);
 
   // Backward-data: x[i] gets w[k] gy[o] where i + p = s o + d k. Per phase r of i + p the
@@ -249,6 +251,16 @@ void Conv::Impl::plan() {
       pass.push.mul[a] = int32_t(G.s[a]), pass.push.add[a] = int32_t(ra[a] - G.p[a]), pass.push.lim[a] = int32_t(G.in[a]);
     pass.push.om = int32_t(prod(G.in)), pass.push.ob = int32_t(G.cin * prod(G.in));
     pass.push.oz = int32_t(G.in[1] * G.in[2]), pass.push.oy = int32_t(G.in[2]), pass.push.ox = 1, pass.push.batch = int32_t(G.batch);
+    if (interleave) {  // the grid points j with 0 <= s j + r - p < in
+      Axes lo, hi;
+      for (int a = 0; a < 3; ++a) {
+        const int64_t mul = G.s[a], add = ra[a] - G.p[a];
+        auto floor_div = [](int64_t n, int64_t d) { return n >= 0 ? n / d : -((-n + d - 1) / d); };
+        lo[a] = std::max<int64_t>(0, -floor_div(add, mul));
+        hi[a] = std::min<int64_t>(Y.g[a], floor_div(G.in[a] - 1 - add, mul) + 1);
+      }
+      compact_columns(pass, Y, lo, Axes{hi[0] - lo[0], hi[1] - lo[1], hi[2] - lo[2]});
+    }
     finish(pass, Y);
     bwd.push_back(std::move(pass));
   }
@@ -278,6 +290,21 @@ void Conv::Impl::plan() {
   for (const Pass& p : bwd) wfloats = std::max(wfloats, p.M * p.lda);
   scratch_w = Tensor::empty(ctx, {wfloats});
   if (wgt.split > 1) scratch_partial = Tensor::empty(ctx, {wgt.split * wgt.M * wgt.N});
+}
+
+// An interleaved pass over the box of its grid points [lo, lo + box) only (gemm_maps.glsl): its
+// columns, the store map's grid (the box's, the origin folded into `add`), and after the row
+// starts each column group's grid point in the layout, in elements as the row starts are.
+void Conv::Impl::compact_columns(Pass& pass, const Layout& l, const Axes& lo, const Axes& box) const {
+  if (box[0] <= 0 || box[1] <= 0 || box[2] <= 0) fail(spec.describe(), "a pass with no grid point stored (" + shapes() + ")");
+  pass.N = l.slots() * prod(box);
+  for (int64_t group = 0; group < l.slots() / 4; ++group)
+    for (int64_t z = lo[0]; z < lo[0] + box[0]; ++z)
+      for (int64_t y = lo[1]; y < lo[1] + box[1]; ++y)
+        for (int64_t x = lo[2]; x < lo[2] + box[2]; ++x) pass.b_start.push_back(int32_t(4 * (group * l.g3() + (z * l.g[1] + y) * l.g[2] + x)));
+  ConvPush& p = pass.push;
+  p.g3 = int32_t(prod(box)), p.g2 = int32_t(box[1] * box[2]), p.g1 = int32_t(box[2]);
+  for (int a = 0; a < 3; ++a) p.add[a] += int32_t(lo[a]) * p.mul[a];
 }
 
 // Row starts in the unit the variant reads B in, the tables uploaded, the GEMM sizes pushed.

@@ -8,14 +8,19 @@ layout(binding = 4) readonly buffer Bias { float bias[]; };
 layout(constant_id = 7) const bool STORE_GRID = false;  // ids after the variants' own (0..6)
 layout(constant_id = 8) const bool HAS_BIAS = false;
 // The layout of op(B) puts four samples of the batch side by side at each grid point
-// (regrid.comp's INTERLEAVE): column n is sample 4 (n / 4 / g3) + n % 4 at grid point
-// (n / 4) % g3, so that every tap starts on a whole texel.
+// (regrid.comp's INTERLEAVE), so that every tap starts on a whole texel. Such a pass computes
+// only the grid points whose outputs are stored (the padded grid has up to a quarter more):
+// column n is sample 4 (n / 4 / g3) + n % 4 at point (n / 4) % g3 of the box of those points
+// (g3, g2, g1 its sizes), and the table holds, after its K row starts, the texel of op(B)'s
+// row where each column group t = n / 4 reads.
 layout(constant_id = 9) const bool INTERLEAVED = false;
 #define B_START(i, ld) tab[i]
+int b_texel_column(int t) { return INTERLEAVED ? tab[p.K + t] : t; }
 int k_begin() { return int(gl_WorkGroupID.z) * p.k_chunk; }
 int k_end() { return min(p.K, k_begin() + p.k_chunk); }
 #else
 #define B_START(i, ld) ((i) * (ld))
+int b_texel_column(int t) { return t; }
 int k_begin() { return 0; }
 int k_end() { return p.K; }
 #endif

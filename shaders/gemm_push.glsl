@@ -17,7 +17,7 @@ layout(push_constant) uniform Push {
   // when 0 <= q < lim, at c_off + m * om + b * ob + qz * oz + qy * oy + qx * ox. Without
   // the grid map, ob is the stride between split-K slices of a dense C. With INTERLEAVED
   // (gemm_maps.glsl) columns come in fours of one grid point, samples 4j .. 4j + 3 of the
-  // batch; those from `batch` on are padding.
+  // batch (those from `batch` on are padding), and the grid is the box of points stored.
   int g3, g2, g1;
   int mul_z, mul_y, mul_x, add_z, add_y, add_x, lim_z, lim_y, lim_x;
   int om, ob, oz, oy, ox;

@@ -46,7 +46,7 @@ void main() {
   int bcol[TG];     // !TRANS_B: texel column of the group
   int brow[TG][4];  // TRANS_B: texel of (n, 0) for each column of the group
   [[unroll]] for (int g = 0; g < TG; ++g) {
-    bcol[g] = min(ncol[g] / 4, (p.N - 1) / 4);
+    bcol[g] = b_texel_column(min(ncol[g] / 4, (p.N - 1) / 4));
     [[unroll]] for (int q = 0; q < 4; ++q) brow[g][q] = B_START(min(ncol[g] + q, p.N - 1), ldb4);
   }
 
