@@ -54,6 +54,8 @@ assert len(j["rank_curve"]) == 2 and "rank-3" not in j["methods"], j["rank_curve
 PY
 refused "eval: give the images as one of --data DIR or --pix3d DIR" eval --run "$d/nvs"
 refused ".*/data: not a Pix3D dataset" eval --run "$d/nvs" --pix3d "$d/data"
+mkdir "$d/nojson" && cp -r "$d/pix3d/img" "$d/nojson/"
+refused ".*/nojson: not a dataset: looked for index.json .* and pix3d.json \(Pix3D\)" eval --run "$d/nvs" --pix3d "$d/nojson"
 refused "eval: --pix2vox compares fixed view pairs" eval --run "$d/nvs" --pix2vox "$d/p2v" --pix3d "$d/pix3d"
 
 refused "eval: give the model as one of --run RUN or --checkpoint CKPT" eval --data "$d/data"
