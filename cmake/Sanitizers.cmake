@@ -4,7 +4,9 @@
 option(NVS_SANITIZE "Build with AddressSanitizer + UndefinedBehaviorSanitizer" OFF)
 if(NVS_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer -g1)
-  add_link_options(-fsanitize=address,undefined)
+  add_link_options(-fsanitize=address,undefined -Wl,--export-dynamic-symbol=dlclose)
+  add_library(nvs_keep_modules OBJECT ${CMAKE_SOURCE_DIR}/tests/sanitizer/keep_modules.cpp)
+  link_libraries(nvs_keep_modules)
 endif()
 
 # NVS_FUZZ=ON (clang only) adds libFuzzer's coverage instrumentation to everything and builds
