@@ -1,12 +1,12 @@
 #!/usr/bin/env bash
-# The reliability job (CI runs it after the test suite; about 35 minutes on 2 cores):
+# The reliability job (CI runs it after the test suite; about 40 minutes on 2 cores):
 #   1. the whole test suite built with AddressSanitizer + UndefinedBehaviorSanitizer
 #      (build-asan/), on lavapipe with the validation layer, as ctest runs it;
 #   2. every libFuzzer target (build-fuzz/, clang) for $NVS_FUZZ_SECONDS (default 60) seconds
 #      from its committed corpus, new inputs kept in build-fuzz/corpus/ (the committed corpus
 #      is not touched; an input that crashes is left in build-fuzz/artifacts/ and fails the job);
-#   3. the figures: build-asan/reliability.json and the table the README's reliability section
-#      quotes, printed at the end.
+#   3. the figures the README's reliability section quotes, in build-asan/reliability.json,
+#      printed at the end.
 # Installs what it needs beyond scripts/setup.sh (clang and its sanitizer runtimes).
 set -euo pipefail
 cd "$(dirname "$0")/.."

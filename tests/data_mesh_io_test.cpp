@@ -274,7 +274,7 @@ TEST_CASE("broken mesh files give one-line errors naming the file and the proble
     write_text(dir / "x/model.obj", "mtllib model.mtl\nusemtl wood\n" + v3 + "f 1 2 3\n");
     CHECK(read_error(dir / "x/model.obj") == (dir / "x/model.obj").string() + ": texture 'wood.png' (from model.mtl) not found");
     write_text(dir / "x/wood.png", "not a png");
-    CHECK_THAT(read_error(dir / "x/model.obj"), Catch::StartsWith((dir / "x/model.obj").string() + ": ") && Catch::Contains("wood.png: not a readable image"));
+    CHECK_THAT(read_error(dir / "x/model.obj"), Catch::StartsWith((dir / "x/model.obj").string() + ": ") && Catch::Contains("wood.png: not a PNG or JPEG image"));
   }
 
   SECTION("OFF") {

@@ -2,6 +2,7 @@
 
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
+#include <cstdint>
 #include <cstring>
 #include <system_error>
 
@@ -34,9 +35,17 @@ Image make_image(int width, int height) {
 Image read_image(const fs::path& path) {
   std::error_code ec;
   if (!fs::is_regular_file(path, ec)) throw Error(path.string() + ": no such image file");
+  // Only PNG and JPEG reach a decoder: cv::imread picks one by the content, and some it would
+  // pick for a corrupt file abort the process (GDCM asserts on bytes that look like DICOM;
+  // found by tests/fuzz/fuzz_png.cpp).
+  const std::string bytes = read_file_bytes(path);
+  const bool png = bytes.size() >= 8 && bytes.compare(0, 8, "\x89PNG\r\n\x1a\n") == 0;
+  const bool jpeg = bytes.size() >= 3 && bytes.compare(0, 3, "\xff\xd8\xff") == 0;
+  if (!png && !jpeg) throw Error(path.string() + ": not a PNG or JPEG image");
+  if (bytes.size() > size_t(INT32_MAX)) throw Error(path.string() + ": over 2 GiB, too large an image");
   cv::Mat m;
   try {
-    m = cv::imread(path.string(), cv::IMREAD_UNCHANGED);
+    m = cv::imdecode(cv::Mat(1, int(bytes.size()), CV_8U, const_cast<char*>(bytes.data())), cv::IMREAD_UNCHANGED);
   } catch (const cv::Exception&) {
     m.release();
   }

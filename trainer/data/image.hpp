@@ -19,7 +19,7 @@ Image make_image(int width, int height);  // transparent black
 // Composites `tile` (straight alpha) onto white into `dst` with its top-left at (x, y), opaque;
 // what falls outside `dst` is dropped. Figures and previews are built this way.
 void paste_on_white(Image& dst, const Image& tile, int x, int y);
-// Any image OpenCV reads (PNG, JPEG); grey and RGB become RGBA with alpha 255.
+// A PNG or JPEG image (by its signature; OpenCV decodes it); grey and RGB become RGBA with alpha 255.
 Image read_image(const std::filesystem::path& path);
 // PNG with alpha, written atomically (write_file_atomically).
 void write_png(const Image& image, const std::filesystem::path& path);
