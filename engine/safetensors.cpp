@@ -419,8 +419,10 @@ void write(const std::filesystem::path& path, const File& f) {
   std::filesystem::path tmp;
   Fd out;
   for (int attempt = 0; out.fd < 0; ++attempt) {
-    tmp = dir / ("." + path.filename().string() + ".tmp-" + std::to_string(::getpid()) + "-" +
-                 std::to_string(counter.fetch_add(1)) + "-" + std::to_string(std::random_device{}()));
+    std::string name = ".";  // appended piece by piece: GCC 12 warns wrongly (-Wrestrict) about "." + string
+    name += path.filename().string();
+    name += ".tmp-" + std::to_string(::getpid()) + "-" + std::to_string(counter.fetch_add(1)) + "-" + std::to_string(std::random_device{}());
+    tmp = dir / name;
     out.fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0666);
     if (out.fd < 0 && (errno != EEXIST || attempt > 100))
       fail(path, "cannot create " + tmp.filename().string() + " in " + dir.string() + ": " + std::strerror(errno));

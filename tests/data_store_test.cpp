@@ -1,9 +1,14 @@
 // The store writer and reader together: what `nvs data make` writes, Dataset::open reads back,
 // and a failed object leaves nothing behind.
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
 #include <filesystem>
 
 #include "support.hpp"
 #include "trainer/data/dataset.hpp"
+#include "trainer/data/file_io.hpp"
 #include "trainer/data/renderer.hpp"
 #include "trainer/data/store_writer.hpp"
 #include "trainer/data/voxels.hpp"
@@ -59,4 +64,23 @@ TEST_CASE("a store written by StoreWriter reads back through Dataset::open", "[s
   CHECK_FALSE(fs::exists(dir / "chair" / ".tmp-broken"));
   // index.json refuses to list an object that is not there.
   CHECK_THROWS_WITH(store.write_index({bad}, 5), Catch::Contains("not complete"));
+}
+
+TEST_CASE("a directory reopened after a kill loses the dead writer's temporary files only", "[store]") {
+  nvs::test::ScratchDir scratch("stale-temporaries");
+  const fs::path dir = scratch.path;
+  const pid_t dead = ::fork();  // a process that has exited and been reaped: its pid is free
+  if (dead == 0) ::_exit(0);
+  REQUIRE(dead > 0);
+  ::waitpid(dead, nullptr, 0);
+  const std::string of_dead = "-" + std::to_string(dead) + "-0";
+  const std::string of_live = "-" + std::to_string(::getppid()) + "-0";  // a writer still at work
+  for (const std::string& name : std::vector<std::string>{".last.safetensors.tmp" + of_dead, ".config.json.tmp" + of_dead, ".index.json.tmp" + of_live,
+                                  "notes.tmp" + of_dead, ".x.tmp-abc", "config.json"})
+    write_file_atomically(dir / name, "x");
+  remove_stale_temporaries(dir);
+  std::vector<std::string> left;
+  for (const auto& e : fs::directory_iterator(dir)) left.push_back(e.path().filename().string());
+  std::sort(left.begin(), left.end());
+  CHECK(left == std::vector<std::string>{".index.json.tmp" + of_live, ".x.tmp-abc", "config.json", "notes.tmp" + of_dead});
 }

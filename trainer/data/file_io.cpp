@@ -1,6 +1,7 @@
 #include "file_io.hpp"
 
 #include <fcntl.h>
+#include <signal.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -64,6 +65,20 @@ void write_file_atomically(const fs::path& path, std::string_view bytes) {
     const int e = errno;
     ::unlink(tmp.c_str());
     throw Error(path.string() + ": cannot rename the written file into place (" + std::strerror(e) + ")");
+  }
+}
+
+void remove_stale_temporaries(const fs::path& dir) {
+  std::error_code ec;
+  for (const fs::directory_entry& e : fs::directory_iterator(dir, ec)) {
+    const std::string name = e.path().filename().string();
+    const size_t at = name.rfind(".tmp-");
+    if (name.empty() || name[0] != '.' || at == std::string::npos || !e.is_regular_file(ec)) continue;
+    int64_t pid = 0;
+    const char* digits = name.c_str() + at + 5;
+    const auto [end, err] = std::from_chars(digits, name.c_str() + name.size(), pid);
+    if (err != std::errc() || end == digits || *end != '-' || pid <= 0 || pid == ::getpid()) continue;
+    if (::kill(pid_t(pid), 0) != 0 && errno == ESRCH) fs::remove(e.path(), ec);
   }
 }
 

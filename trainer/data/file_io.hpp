@@ -18,6 +18,10 @@ std::string read_file_bytes(const std::filesystem::path& path);
 // Writes to a temporary name in the same directory, fsyncs and renames it over `path`: readers
 // (and a run after a crash) see the old file or the new one, never a part.
 void write_file_atomically(const std::filesystem::path& path, std::string_view bytes);
+// Removes from `dir` (not below it) the temporary files that a write of the kind above (or
+// safetensors::write) left when its process was killed: ".NAME.tmp-PID-..." whose PID is no
+// live process. A directory that a run (re)opens thus holds only whole files.
+void remove_stale_temporaries(const std::filesystem::path& dir);
 
 // Lines of a text, numbered from 1, without their "\n" or "\r\n".
 class TextLines {

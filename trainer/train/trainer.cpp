@@ -120,6 +120,7 @@ TrainResult train(Context& ctx, const TrainOptions& o, const std::atomic<bool>& 
 
   fs::create_directories(o.out, ec);
   if (ec) throw Error(o.out.string() + ": cannot create the run directory: " + ec.message());
+  data::remove_stale_temporaries(o.out);  // a killed run's half-written checkpoint or config
   data::write_file_atomically(o.out / "config.json", model::to_json(config).dump(2) + "\n");
 
   int64_t step = 0, epoch = 0, batch_in_epoch = 0;
