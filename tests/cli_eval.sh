@@ -4,7 +4,8 @@
 # report, its figures, the JSON with every number of the table; Pix3D's real-image protocol on a
 # fixture in its layout made from the test objects (tests/make_pix3d_fixture.py); and the
 # refusals: no model, a model of the wrong mode on either side, models of different view sets,
-# an empty split, a threshold outside the protocol's, Pix3D with the wrong flags.
+# an empty split, a threshold outside the protocol's, Pix3D with the wrong flags. And sequential
+# selection (--views) on a run trained on sets of seen views.
 set -euo pipefail
 source "$(dirname "$0")/cli_lib.sh"
 
@@ -34,6 +35,37 @@ grep -q "^| \*\*overall\*\* | $objects |" "$r/report.md" || fail "the table's ob
 run "$d/log" eval --checkpoint "$d/nvs/last.safetensors" --data "$d/data" --bases 1 --out "$d/e2" --json "$d/e2.json" --threshold 0.5
 grep -q '"threshold": 0.5' "$d/e2.json" || fail "--threshold 0.5 not reported"
 grep -q "given by --threshold" "$d/e2/report.md" || fail "threshold source"
+
+# Sequential selection: a run trained on sets of 1 or 2 seen views, all 3 views taken one at a
+# time. At 1 view every selector has the base alone, at 3 every selector has all 3 views; at 2
+# the greedy oracle is the best of the candidates.
+sed 's/"training": {/"training": {"seen_views": 2, /' "$tiny" >"$d/seq.json"
+run "$d/log" train --data "$d/data" --preset "$d/seq.json" --out "$d/seq" --epochs 1
+grep -q '"seen_views": 2' "$d/seq/config.json" || fail "seen_views not in the run's config"
+run "$d/log" eval --run "$d/seq" --data "$d/data" --bases 1 --views 3 --out "$d/e4"
+cat "$d/log"
+[ -s "$d/e4/sequential.png" ] || fail "sequential.png missing"
+grep -q "^## Sequential selection" "$d/e4/report.md" || fail "no sequential section in report.md"
+grep -Eq "^- (holds|does not hold): sequential selection: 3d-nvs - random above 0" "$d/e4/report.md" || fail "sequential claim"
+grep -q "^| views | 3d-nvs | random | farthest | oracle |" "$d/log" || fail "the sequential table is not printed"
+python3 - "$d/e4/eval.json" <<'PY' || fail "sequential curves inconsistent"
+import json, sys
+q = json.load(open(sys.argv[1]))["sequential"]
+assert q["views"] == [1, 2, 3], q["views"]
+m = {k: v["iou"] for k, v in q["methods"].items()}
+assert sorted(m) == ["3d-nvs", "farthest", "oracle", "random"], m
+for n in (0, 2):
+    assert max(c[n] for c in m.values()) - min(c[n] for c in m.values()) < 1e-9, (n, m)
+assert all(m["oracle"][1] >= c[1] - 1e-12 for c in m.values()), m
+for v in q["methods"].values():
+    assert all(lo <= x + 1e-12 and x <= hi + 1e-12 for x, (lo, hi) in zip(v["iou"], v["ci95"])), v
+assert set(q["paired_differences"]) == {"3d-nvs - random", "3d-nvs - farthest"}, q
+PY
+refused "eval: --views 1: sequential selection takes at least 2 views" eval --run "$d/seq" --data "$d/data" --views 1
+refused ".*/seq/best.safetensors: --views 4 but the model has 3 views" eval --run "$d/seq" --data "$d/data" --views 4
+refused "eval: --views takes views one at a time" eval --run "$d/seq" --pix3d "$d/data" --views 2
+sed 's/"training": {/"training": {"seen_views": 3, /' "$tiny" >"$d/seq3.json"
+refused ".*/seq3.json: 'training.seen_views' is 3 but must leave a view unseen of the 3" train --data "$d/data" --preset "$d/seq3.json" --out "$d/seq3"
 
 # Pix3D: photographs of each test object at views 0 and 2 of the model's 3 (view 1 unavailable),
 # a second photograph at view 0 of the first object and a model seen from one view only, both

@@ -6,6 +6,7 @@
 #include "trainer/data/dataset.hpp"
 #include "trainer/eval/evaluate.hpp"
 #include "trainer/eval/report.hpp"
+#include "trainer/eval/sequential.hpp"
 #include "trainer/eval/summary.hpp"
 
 using namespace nvs;
@@ -181,4 +182,67 @@ TEST_CASE("The base views of an object: all, or a sample fixed by its name", "[e
     CHECK(q != b);
     CHECK((q >= 0 && q < 11));
   }
+}
+
+TEST_CASE("Sequential selection: each selector's next view and score, and the farthest view from a set", "[eval]") {
+  const auto views = data::view_set(11);
+  // From one seen view the set rule is the pair rule; from several, the view whose nearest seen
+  // view is farthest (largest cosine smallest), ties to the lower index.
+  for (int b = 0; b < 11; ++b) CHECK(farthest_view(std::vector<int>{b}, views) == farthest_view(b, views));
+  auto nearest = [&](const std::vector<int>& seen, int i) {
+    float c = -2;
+    for (int s : seen) c = std::max(c, glm::dot(data::camera_position(views[size_t(i)], 1), data::camera_position(views[size_t(s)], 1)));
+    return c;
+  };
+  for (int a = 0; a < 11; ++a)
+    for (int b = a + 1; b < 11; ++b) {
+      const std::vector<int> seen = {a, b};
+      const int f = farthest_view(seen, views);
+      REQUIRE(f != a);
+      REQUIRE(f != b);
+      for (int i = 0; i < 11; ++i)
+        if (i != a && i != b) CHECK((nearest(seen, f) < nearest(seen, i) + 1e-6f && (i >= f || nearest(seen, f) < nearest(seen, i) - 1e-6f)));
+    }
+
+  const std::vector<float> p = {0.5f, 0.1f, 0.3f, 0.1f};
+  const std::vector<double> iou = {0.9, 0.2, 0.4, 0.6};
+  const auto four = views.first(4);
+  data::SeededRandom draw(7);
+  const std::vector<int> base = {0}, two = {0, 2};
+  CHECK(next_view("3d-nvs", base, p, iou, four, draw) == 2);
+  CHECK(next_view("3d-nvs", two, p, iou, four, draw) == 1);  // 1 and 3 tie
+  CHECK(next_view("oracle", base, p, iou, four, draw) == 3);
+  CHECK(next_view("oracle", std::vector<int>{0, 3}, p, iou, four, draw) == 2);
+  CHECK(next_view("farthest", base, p, iou, four, draw) == farthest_view(0, four));
+  std::set<int> drawn;
+  for (int k = 0; k < 100; ++k) drawn.insert(next_view("random", two, p, iou, four, draw));
+  CHECK(drawn == std::set<int>{1, 3});
+  CHECK(step_iou("3d-nvs", base, 2, iou) == 0.4);
+  CHECK(step_iou("random", base, 1, iou) == Approx((0.2 + 0.4 + 0.6) / 3));
+  CHECK(step_iou("random", two, 3, iou) == Approx(0.4));
+  CHECK_THROWS_WITH(next_view("3d-nvs", std::vector<int>{0, 1, 2, 3}, p, iou, four, draw), Catch::Contains("no view left"));
+  CHECK_THROWS_WITH(next_view("single-view", base, p, iou, four, draw), Catch::Contains("no sequential selector"));
+}
+
+TEST_CASE("The sequential summary: means over objects per number of views, paired differences", "[eval]") {
+  // Two objects of two categories; kSequenceMethods order: 3d-nvs, random, farthest, oracle.
+  std::vector<SequenceRecord> records = {{"a", "1", {{{0.1, 0.5}, {0.1, 0.3}, {0.1, 0.4}, {0.1, 0.6}}}},
+                                         {"b", "2", {{{0.2, 0.4}, {0.2, 0.4}, {0.2, 0.2}, {0.2, 0.5}}}}};
+  const nlohmann::ordered_json j = summarize_sequences(records, 0.3, 3);
+  CHECK(j["views"] == nlohmann::ordered_json({1, 2}));
+  CHECK(j["objects"] == 2);
+  CHECK(j["draws"] == 3);
+  CHECK(j["methods"]["3d-nvs"]["iou"][0].get<double>() == Approx(0.15));
+  CHECK(j["methods"]["3d-nvs"]["iou"][1].get<double>() == Approx(0.45));
+  CHECK(j["methods"]["farthest"]["iou"][1].get<double>() == Approx(0.3));
+  CHECK(j["methods"]["oracle"]["iou"][1].get<double>() == Approx(0.55));
+  // One object a category: every resample within the categories is the data itself.
+  const auto& d = j["paired_differences"]["3d-nvs - random"];
+  CHECK(d["mean"][0].get<double>() == Approx(0.0));
+  CHECK(d["mean"][1].get<double>() == Approx(0.1));
+  CHECK(d["ci95"][1][0].get<double>() == Approx(0.1));
+  CHECK(d["ci95"][1][1].get<double>() == Approx(0.1));
+  CHECK(j["paired_differences"]["3d-nvs - farthest"]["mean"][1].get<double>() == Approx(0.15));
+  records[1].iou[2].pop_back();
+  CHECK_THROWS_WITH(summarize_sequences(records, 0.3, 3), Catch::Contains("b/2 has a sequence of another length"));
 }

@@ -176,6 +176,10 @@ TEST_CASE("config errors name the key and the problem", "[config]") {
         "x.json: 'decoder.channels' must be an array of 1 to 16 integers from 1 to 65536, not [64,0,8,8]");
   CHECK(error_for({{"decoder", {{"channels", {64, 16, 8}}}}}) == "x.json: 'voxel_dim' is 32 but 3 decoder layers make 16^3 from 2^3");
   CHECK(error_for({{"fusion", {{"channels", {8, 2}}}}}) == "x.json: 'fusion.channels' must end in 1 (the score map), not 2");
+  CHECK(error_for({{"training", {{"seen_views", 4}}}}) == "");
+  CHECK(error_for({{"training", {{"seen_views", 11}}}}) == "x.json: 'training.seen_views' is 11 but must leave a view unseen of the 11");
+  CHECK(error_for({{"training", {{"seen_views", 0}}}}) == "x.json: 'training.seen_views' must be an integer from 1 to 1024, not 0");
+  CHECK(error_for({{"mode", "pix2vox"}, {"training", {{"seen_views", 2}}}}) == "x.json: 'training.seen_views' must be 1 in pix2vox mode (pairs)");
   CHECK(error_for({{"refiner", {{"channels", {1, 2, 3, 4, 5, 6}}}}}) ==
         "x.json: 'refiner.channels' has 6 layers, each halving the volume, but 32 is not divisible by 2^6");
   CHECK(error_for({{"trunk", {{"head_pool", 3}}}}) ==

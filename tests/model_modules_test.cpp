@@ -77,12 +77,12 @@ TEST_CASE("Fusion matches Pix2Vox's merger: score maps per view, softmax over ea
   load_state(r, c);
   scores_net.set_training(r.training());
   const Shape volume(r.shape("coarse").begin() + 1, r.shape("coarse").end());
-  PairFusion fusion(context(), 1, 3, volume);
+  ViewSetFusion fusion(context(), 1, 3, 1, volume);
   Tensor x = r.device("x"), coarse = r.device("coarse"), g_fused = r.device("grad_fused");
   Recorder rec(context());
   zero_grads(rec, c.params);
   const Tensor& scores = scores_net.forward(rec, x);
-  const Tensor& fused = fusion.forward(rec, scores, coarse, {0});
+  const Tensor& fused = fusion.forward(rec, scores, coarse, seen_bases({0}));
   fusion.backward(rec, g_fused);
   const Tensor& gx = scores_net.backward(rec, fusion.grad_scores());
   rec.run();
@@ -91,5 +91,52 @@ TEST_CASE("Fusion matches Pix2Vox's merger: score maps per view, softmax over ea
   const double d_params = check_params(r, c);
   std::printf("pix2vox_merger: max |engine - torch| scores %.1e, fused %.1e, grad_x %.1e, grad_coarse %.1e, param grads %.1e\n", d_scores,
               d_fused, d_gx, d_gc, d_params);
-  CHECK_THROWS_WITH(fusion.forward(rec, scores, coarse, {3}), Catch::Contains("base view 3 of 3"));
+  CHECK_THROWS_WITH(fusion.forward(rec, scores, coarse, seen_bases({3})), Catch::Contains("seen view 3 of 3"));
+}
+
+TEST_CASE("Fusion of view sets: each candidate with every view its sample has seen, softmax across the set", "[modules]") {
+  // Two samples of four views, two seen views each; 2^3 volumes. Coarse values in (0, 1), so the
+  // clamp passes the convex combination through and its gradient is 1.
+  const int64_t B = 2, V = 4, S = 8;
+  const SeenViews seen = {{0, 2}, {3, 1}};
+  const std::vector<float> scores = random_values(size_t(B * V * S), 11, -2, 2), coarse = random_values(size_t(B * V * S), 12, 0.05f, 0.95f);
+  const std::vector<float> g = random_values(size_t(B * V * S), 13);
+  ViewSetFusion fusion(context(), B, V, 3, {1, 2, 2, 2});
+  const Tensor s = Tensor::from(context(), {B * V, 1, 2, 2, 2}, scores), c = Tensor::from(context(), {B * V, 1, 2, 2, 2}, coarse);
+  Recorder rec(context());
+  const Tensor& fused = fusion.forward(rec, s, c, seen);
+  fusion.backward(rec, Tensor::from(context(), {B * V, 1, 2, 2, 2}, g));
+  rec.run();
+
+  // The host's: set (b, i) = seen[b] + {i}; w = softmax of the members' scores voxel by voxel;
+  // fused = sum_k w_k c_k; dc_k = g w_k, ds_k = g w_k (c_k - fused), added to the member's view.
+  std::vector<double> want(size_t(B * V * S)), g_s(want.size()), g_c(want.size());
+  for (int64_t b = 0; b < B; ++b)
+    for (int64_t i = 0; i < V; ++i)
+      for (int64_t x = 0; x < S; ++x) {
+        std::vector<int64_t> rows;
+        for (int v : seen[size_t(b)]) rows.push_back((b * V + v) * S + x);
+        rows.push_back((b * V + i) * S + x);
+        double top = -1e30, z = 0, mix = 0;
+        for (int64_t r : rows) top = std::max(top, double(scores[size_t(r)]));
+        for (int64_t r : rows) z += std::exp(scores[size_t(r)] - top);
+        for (int64_t r : rows) mix += std::exp(scores[size_t(r)] - top) / z * coarse[size_t(r)];
+        const size_t out = size_t((b * V + i) * S + x);
+        want[out] = mix;
+        for (int64_t r : rows) {
+          const double w = std::exp(scores[size_t(r)] - top) / z;
+          g_c[size_t(r)] += g[out] * w;
+          g_s[size_t(r)] += g[out] * w * (coarse[size_t(r)] - mix);
+        }
+      }
+  auto as_float = [](const std::vector<double>& v) { return std::vector<float>(v.begin(), v.end()); };
+  CHECK(max_scaled_error(fused.download(), as_float(want)) < 1e-6);
+  CHECK(max_scaled_error(fusion.grad_coarse().download(), as_float(g_c)) < 1e-6);
+  CHECK(max_scaled_error(fusion.grad_scores().download(), as_float(g_s)) < 1e-6);
+
+  // One seen view is the paper's pairs; sets must be alike, distinct and within the model's views.
+  Recorder bad(context());
+  CHECK_THROWS_WITH(fusion.forward(bad, s, c, {{0, 1}, {2}}), Catch::Contains("the same number of views"));
+  CHECK_THROWS_WITH(fusion.forward(bad, s, c, {{0, 1, 2, 3}, {0, 1, 2, 3}}), Catch::Contains("1 to 3"));
+  CHECK_THROWS_WITH(fusion.forward(bad, s, c, {{1, 1}, {0, 2}}), Catch::Contains("view 1 seen twice"));
 }

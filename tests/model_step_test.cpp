@@ -18,10 +18,10 @@ namespace {
 
 // The small preset's structure at a few channels per layer, 28 px images, 2 views (the cost on
 // lavapipe is in the 32^3 volumes of every pair, which no width makes small).
-ModelConfig tiny() {
+ModelConfig tiny(int views = 2) {
   ModelConfig c = preset("small");
   c.image_size = 28;
-  c.views = 2;
+  c.views = views;
   c.trunk.stages = {{{8}, true, kernels::Act::Relu, false}};
   c.trunk.head_channels = 8;
   c.trunk.head_padding = 0;  // 28 -> 26 -> 24, pool 3 -> 8
@@ -34,15 +34,20 @@ ModelConfig tiny() {
   return c;
 }
 
+// Two samples of `views` views; each has seen the views `seen` gives (default: one base each).
 struct Fixture {
   Context& ctx = test::context();
-  ModelConfig config = tiny();
-  NvsModel model{ctx, config, 2};
-  Tensor images = Tensor::empty(ctx, {2, 2, 3, 28, 28});
+  ModelConfig config;
+  SeenViews seen;
+  NvsModel model;
+  Tensor images;
   Tensor voxels;
-  std::vector<int> base = {1, 0};
 
-  Fixture() {
+  explicit Fixture(int views = 2, SeenViews seen_views = {{1}, {0}})
+      : config(tiny(views)),
+        seen(std::move(seen_views)),
+        model(ctx, config, 2, int(seen.front().size())),
+        images(Tensor::empty(ctx, {2, views, 3, 28, 28})) {
     Recorder rec(ctx);
     initialize(rec, model.parameters(), 1);
     initialize(rec, model.buffers(), 1);
@@ -61,7 +66,7 @@ struct Fixture {
   }
   float step() {
     Recorder rec(ctx);
-    model.record_step(rec, images, voxels, base);
+    model.record_step(rec, images, voxels, seen);
     rec.run();
     return model.loss().download()[0];
   }
@@ -94,7 +99,11 @@ TEST_CASE("The training step runs: finite loss, p a distribution, gradient in ev
 }
 
 TEST_CASE("The training step's gradients match central differences of its loss", "[step][conv]") {
-  Fixture f;
+  // The paper's pairs (one base view seen), and sequential selection's sets (two views seen of
+  // three: NVS-Net on their mean features, each candidate fused with both).
+  const bool sets = GENERATE(false, true);
+  INFO((sets ? "two views seen" : "one base view seen"));
+  Fixture f = sets ? Fixture(3, {{1, 0}, {2, 1}}) : Fixture();
   f.step();
   // One element each of NVS-Net (through p), the refiner, the decoder and the trunk (through both uses).
   for (const char* name : {"nvs_net.layer3.0.weight", "refiner.layer8.0.weight", "encoder.layer3.0.weight"}) {
@@ -133,7 +142,7 @@ TEST_CASE("Adam on the training step overfits two objects: the loss falls by mor
   float first = 0, last = 0;
   for (int s = 1; s <= 20; ++s) {
     Recorder rec(f.ctx);
-    f.model.record_step(rec, f.images, f.voxels, f.base);
+    f.model.record_step(rec, f.images, f.voxels, f.seen);
     adam.step(rec, s);
     rec.run();
     last = f.model.loss().download()[0];

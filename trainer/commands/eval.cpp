@@ -32,7 +32,7 @@ void on_interrupt(int) { g_stop = true; }
 
 struct EvalArgs {
   std::string run, checkpoint, pix2vox, data, pix3d, split = "test", out, json;
-  int bases = 0, samples = 4;
+  int bases = 0, samples = 4, views = 0;
   double threshold = 0;
 };
 
@@ -52,8 +52,9 @@ struct LoadedModel {
   std::unique_ptr<model::NvsModel> net;
 };
 
-// The model of a checkpoint, in `want` mode, at `batch` (0: the batch it trained at).
-LoadedModel load(Context& ctx, const fs::path& path, model::Mode want, int batch) {
+// The model of a checkpoint, in `want` mode, at `batch` (0: the batch it trained at), built to
+// fuse up to `max_seen` seen views with each candidate.
+LoadedModel load(Context& ctx, const fs::path& path, model::Mode want, int batch, int max_seen = 1) {
   LoadedModel m{model::load_checkpoint(path), nullptr};
   const model::ModelConfig& c = m.ckpt.info.config;
   if (batch == 0) batch = c.training.batch;
@@ -61,7 +62,9 @@ LoadedModel load(Context& ctx, const fs::path& path, model::Mode want, int batch
     throw Error(path.string() + ": a " + mode_of(c) + " model; " +
                 (want == model::Mode::Nvs ? "--run/--checkpoint takes a 3d-nvs model (a pix2vox one goes to --pix2vox)"
                                           : "--pix2vox takes a pix2vox model"));
-  m.net = std::make_unique<model::NvsModel>(ctx, c, batch);
+  if (max_seen >= c.views)
+    throw Error(path.string() + ": --views " + std::to_string(max_seen + 1) + " but the model has " + std::to_string(c.views) + " views");
+  m.net = std::make_unique<model::NvsModel>(ctx, c, batch, max_seen);
   model::restore_checkpoint(m.ckpt, {m.net->parameters(), m.net->buffers(), m.net->counters(), {}}, c);
   return m;
 }
@@ -75,6 +78,8 @@ void evaluate(const EvalArgs& a, const std::string& device) {
   if (a.run.empty() == a.checkpoint.empty()) throw Error("eval: give the model as one of --run RUN or --checkpoint CKPT");
   if (a.data.empty() == a.pix3d.empty()) throw Error("eval: give the images as one of --data DIR or --pix3d DIR");
   if (!a.pix3d.empty() && !a.pix2vox.empty()) throw Error("eval: --pix2vox compares fixed view pairs, which Pix3D's photographs do not cover; not with --pix3d");
+  if (!a.pix3d.empty() && a.views) throw Error("eval: --views takes views one at a time from all of an object's views; Pix3D's photographs cover a few; not with --pix3d");
+  if (a.views == 1) throw Error("eval: --views 1: sequential selection takes at least 2 views (the base and one more)");
   const data::Split split = data::parse_split(a.split);
   const fs::path ckpt_path = checkpoint_of(a.run.empty() ? a.checkpoint : a.run);
   const fs::path out = !a.out.empty() ? fs::path(a.out) : !a.run.empty() ? fs::path(a.run) / "eval" : fs::path("eval");
@@ -89,7 +94,7 @@ void evaluate(const EvalArgs& a, const std::string& device) {
   ContextOptions opts;
   opts.device = device;
   Context ctx(opts);
-  LoadedModel nvs = load(ctx, ckpt_path, model::Mode::Nvs, 0);
+  LoadedModel nvs = load(ctx, ckpt_path, model::Mode::Nvs, 0, std::max(1, a.views - 1));
   const model::ModelConfig& config = nvs.ckpt.info.config;
   const int B = nvs.net->batch();
   std::optional<LoadedModel> p2v;
@@ -158,10 +163,26 @@ void evaluate(const EvalArgs& a, const std::string& device) {
                 " 3D models at the views they map to; each selector chooses among a model's available views)";
   }
 
+  if (a.views) {
+    eval::SequenceOptions sq;
+    sq.bases = a.bases, sq.views = a.views, sq.threshold = *threshold;
+    Progress bar("eval: sequential, " + std::to_string(a.views) + " views", objects.size());
+    sq.progress = [&](size_t done, size_t) { bar.update(done); };
+    const std::vector<eval::SequenceRecord> seq =
+        eval::record_sequences(ctx, *nvs.net, pointers(objects), config.image_size, config.voxel_dim, sq, g_stop);
+    bar.finish();
+    if (g_stop) throw Error("eval: interrupted; nothing written");
+    summary["sequential"] = eval::summarize_sequences(seq, eval::kThresholds[*threshold], sq.draws);
+  }
+
   eval::ReportInfo info{describe(nvs), p2v ? describe(*p2v) : "", data_line, threshold_source, {}};
   data::write_png(eval::rank_curve_figure(summary), out / "rank_curve.png");
   data::write_png(eval::view_choice_figure(summary, views), out / "view_choice.png");
   info.figures = {"rank_curve.png", "view_choice.png"};
+  if (summary.contains("sequential")) {
+    data::write_png(eval::sequential_figure(summary), out / "sequential.png");
+    info.figures.push_back("sequential.png");
+  }
   if (!records.samples.empty()) {
     data::write_png(eval::sample_rows_figure(ctx, records.samples, views, eval::kThresholds[*threshold]), out / "samples.png");
     info.figures.push_back("samples.png");
@@ -189,6 +210,8 @@ void add_eval(CLI::App& app, Common& common) {
   cmd->add_option("--bases", a->bases, "Base views per object, a fixed sample (default 0: every view)")->check(CLI::NonNegativeNumber);
   cmd->add_option("--threshold", a->threshold, "Report IoU at this threshold (default: the best on the validation split)");
   cmd->add_option("--samples", a->samples, "Sample rows in samples.png")->default_val(4)->check(CLI::NonNegativeNumber);
+  cmd->add_option("--views", a->views, "Sequential selection too: N views, taken one at a time from each base (IoU against 1..N views)")
+      ->check(CLI::NonNegativeNumber);
   cmd->add_option("--device", common.device, "Device: index or part of its name (default: $NVS_DEVICE, then automatic)");
   cmd->callback([a, &common] { evaluate(*a, common.device); });
 }

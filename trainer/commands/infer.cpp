@@ -184,7 +184,7 @@ void reconstruct(const ReconstructArgs& a, const std::string& device) {
   const Tensor input = Tensor::empty(ctx, {1, 2, 3, size, size});
   input.upload(prepared);
   Recorder rec(ctx);
-  net.record_forward(rec, input, {0});
+  net.record_forward(rec, input, std::vector<int>{0});
   rec.run();
   const std::vector<float> v = net.reconstructions().download();
 

@@ -4,9 +4,11 @@
 #include <numeric>
 #include <set>
 
+#include "engine/error.hpp"
 #include "trainer/data/batches.hpp"
 #include "trainer/data/device_batches.hpp"
 #include "trainer/data/seeded_random.hpp"
+#include "trainer/data/views.hpp"
 
 namespace nvs::eval {
 
@@ -25,14 +27,23 @@ std::vector<int> base_sample(const data::ObjectEntry& object, int views, int n) 
   return all;
 }
 
+namespace {
+
+// Every object once, in order, as the images are (no augmentation).
+data::BatchOptions in_order(int batch, int image_size, int threads) {
+  data::BatchOptions bo;
+  bo.batch = batch, bo.image_size = image_size, bo.threads = threads;
+  bo.shuffle = false, bo.drop_last = false, bo.augment.enabled = false;
+  return bo;
+}
+
+}  // namespace
+
 Records record(Context& ctx, model::NvsModel& nvs, model::NvsModel* pix2vox, const std::vector<const data::ObjectEntry*>& objects,
                int image_size, int voxel_dim, const RecordOptions& o, const std::atomic<bool>& stop) {
   const int B = nvs.batch(), V = nvs.views();
   const int64_t S = int64_t(voxel_dim) * voxel_dim * voxel_dim;
-  data::BatchOptions bo;
-  bo.batch = B, bo.image_size = image_size, bo.threads = o.threads;
-  bo.shuffle = false, bo.drop_last = false, bo.augment.enabled = false;
-  data::BatchLoader loader(objects, bo);
+  data::BatchLoader loader(objects, in_order(B, image_size, o.threads));
   data::DeviceBatches batches(ctx, loader, B, V, image_size, voxel_dim);
   Tensor pairs = pix2vox ? Tensor::empty(ctx, {B, 2, 3, image_size, image_size}) : Tensor();
   nvs.set_training(false);
@@ -98,6 +109,102 @@ Records record(Context& ctx, model::NvsModel& nvs, model::NvsModel* pix2vox, con
           out.samples.push_back(std::move(s));
         }
         first[b].bases.push_back(std::move(r));
+      }
+    }
+    done += size_t(n);
+    if (o.progress) o.progress(done, objects.size());
+  }
+  return out;
+}
+
+std::vector<SequenceRecord> record_sequences(Context& ctx, model::NvsModel& nvs, const std::vector<const data::ObjectEntry*>& objects,
+                                             int image_size, int voxel_dim, const SequenceOptions& o, const std::atomic<bool>& stop) {
+  const int B = nvs.batch(), V = nvs.views(), N = o.views;
+  if (N < 2 || N > V || N - 1 > nvs.max_seen())
+    throw Error("eval: --views " + std::to_string(N) + ": from 2 to " + std::to_string(std::min(V, nvs.max_seen() + 1)) + " views");
+  const int64_t S = int64_t(voxel_dim) * voxel_dim * voxel_dim;
+  const std::span<const data::View> views = data::view_set(24).first(size_t(V));
+  data::BatchLoader loader(objects, in_order(B, image_size, o.threads));
+  data::DeviceBatches batches(ctx, loader, B, V, image_size, voxel_dim);
+  nvs.set_training(false);
+  // Sequences of a selector: per method, random's draws; each is N - 1 steps.
+  struct Sequence {
+    size_t method;
+    int draw;
+  };
+  std::vector<Sequence> sequences;
+  for (size_t m = 0; m < kSequenceMethods.size(); ++m)
+    for (int d = 0; d < (kSequenceMethods[m] == "random" ? o.draws : 1); ++d) sequences.push_back({m, d});
+
+  std::vector<SequenceRecord> out;
+  batches.start_epoch(0);
+  size_t done = 0;
+  while (const data::DeviceBatches::Slot* slot = batches.next()) {
+    if (stop) break;
+    const int n = slot->batch.size;
+    const std::vector<float> t = slot->voxels.download();
+    // One forward pass given each sample's seen views (samples past n repeat the first's): p and
+    // every candidate's IoU at the threshold, per sample.
+    std::vector<std::vector<float>> p(static_cast<size_t>(n));
+    std::vector<std::vector<double>> iou(static_cast<size_t>(n));
+    auto forward = [&](model::SeenViews seen) {
+      seen.resize(size_t(B), seen.front());
+      Recorder rec(ctx);
+      nvs.record_forward(rec, slot->images, seen);
+      rec.run();
+      const std::vector<float> v = nvs.reconstructions().download(), probs = nvs.probabilities().download();
+      for (int b = 0; b < n; ++b) {
+        p[size_t(b)].assign(probs.begin() + b * V, probs.begin() + (b + 1) * V);
+        iou[size_t(b)].resize(size_t(V));
+        const std::span<const float> target(t.data() + size_t(b) * size_t(S), size_t(S));
+        for (int i = 0; i < V; ++i)
+          iou[size_t(b)][size_t(i)] =
+              train::voxel_iou(std::span<const float>(v.data() + (size_t(b) * size_t(V) + size_t(i)) * size_t(S), size_t(S)), target,
+                               kThresholds[o.threshold]);
+      }
+    };
+    std::vector<std::vector<int>> sample(static_cast<size_t>(n));
+    size_t rounds = 0;
+    const size_t first = out.size();
+    for (int b = 0; b < n; ++b) {
+      const data::ObjectEntry& e = *slot->batch.objects[size_t(b)];
+      sample[size_t(b)] = base_sample(e, V, o.bases);
+      rounds = std::max(rounds, sample[size_t(b)].size());
+      SequenceRecord r{e.category, e.id, {}};
+      for (auto& curve : r.iou) curve.assign(size_t(N), 0.0);
+      out.push_back(std::move(r));
+    }
+    for (size_t round = 0; round < rounds; ++round) {
+      model::SeenViews bases(static_cast<size_t>(n));
+      for (int b = 0; b < n; ++b) bases[size_t(b)] = {sample[size_t(b)][std::min(round, sample[size_t(b)].size() - 1)]};
+      forward(bases);  // shared by every sequence's first step
+      const std::vector<std::vector<float>> p1 = p;
+      const std::vector<std::vector<double>> iou1 = iou;
+      for (const Sequence& q : sequences) {
+        const std::string_view method = kSequenceMethods[q.method];
+        model::SeenViews seen = bases;
+        std::vector<data::SeededRandom> draw;
+        for (int b = 0; b < n; ++b)
+          draw.emplace_back(data::mix_seed({data::object_hash(out[first + size_t(b)].category, out[first + size_t(b)].id),
+                                            uint64_t(seen[size_t(b)][0]), uint64_t(q.draw), 0x736571ull}));  // "seq"
+        p = p1, iou = iou1;
+        // A sample's weight in its object's mean: each of its bases, and each of random's draws.
+        auto add = [&](int b, int at, double value) {
+          if (round >= sample[size_t(b)].size()) return;
+          const double share = 1.0 / double(sample[size_t(b)].size()) / (method == "random" ? double(o.draws) : 1.0);
+          out[first + size_t(b)].iou[q.method][size_t(at)] += share * value;
+        };
+        for (int b = 0; b < n; ++b) add(b, 0, iou[size_t(b)][size_t(seen[size_t(b)][0])]);  // the base alone (with itself)
+        for (int k = 1; k < N; ++k) {
+          if (k > 1) forward(seen);
+          for (int b = 0; b < n; ++b) {
+            std::vector<int>& s = seen[size_t(b)];
+            const int next = next_view(method, s, p[size_t(b)], iou[size_t(b)], views, draw[size_t(b)]);
+            add(b, k, step_iou(method, s, next, iou[size_t(b)]));
+            s.push_back(next);
+          }
+        }
+        if (stop) break;
       }
     }
     done += size_t(n);

@@ -3,13 +3,14 @@
 // object a fixed sample of base views (or all of them), one forward pass per (batch, base)
 // reconstructing every pair (base, i) and giving NVS-Net's p; scored on the host at the
 // protocol's thresholds. With a Pix2Vox-style model beside it, that model's reconstruction of
-// the pair (base, fixed_partner) too.
+// the pair (base, fixed_partner) too. And the sequences of sequential selection.
 #include <atomic>
 #include <functional>
 #include <vector>
 
 #include "engine/context.hpp"
 #include "trainer/data/dataset.hpp"
+#include "trainer/eval/sequential.hpp"
 #include "trainer/eval/summary.hpp"
 #include "trainer/model/nvs_model.hpp"
 
@@ -44,5 +45,20 @@ struct Records {
 // image size. Both are left in eval mode. `objects` carry the model's views (their first V).
 Records record(Context& ctx, model::NvsModel& nvs, model::NvsModel* pix2vox, const std::vector<const data::ObjectEntry*>& objects,
                int image_size, int voxel_dim, const RecordOptions& o, const std::atomic<bool>& stop);
+
+struct SequenceOptions {
+  int bases = 0;      // per object, see base_sample
+  int views = 2;      // N: the base and N - 1 views taken one at a time
+  int draws = 3;      // random's sequences per base
+  size_t threshold = 1;  // the index in kThresholds that IoU (and the oracle's choice) is at
+  int threads = 2;
+  std::function<void(size_t done, size_t total)> progress;
+};
+
+// Sequential selection (sequential.hpp) by `nvs` (in 3d-nvs mode, built for N - 1 seen views),
+// left in eval mode: per object the mean over its base views of each selector's IoU at 1 .. N
+// views. Each step of each sequence is one forward pass for the whole batch.
+std::vector<SequenceRecord> record_sequences(Context& ctx, model::NvsModel& nvs, const std::vector<const data::ObjectEntry*>& objects,
+                                             int image_size, int voxel_dim, const SequenceOptions& o, const std::atomic<bool>& stop);
 
 }  // namespace nvs::eval

@@ -37,39 +37,68 @@ data::Image resized(const data::Image& im, int size) {
   return out;
 }
 
-}  // namespace
+struct Line {
+  std::string label;
+  std::vector<double> y;  // at x = 1 .. n; one value: a level drawn across the chart
+  cv::Scalar colour;
+};
 
-data::Image rank_curve_figure(const nlohmann::ordered_json& summary) {
-  const std::vector<double> curve = summary.at("rank_curve").get<std::vector<double>>();
-  const double random = summary["methods"]["random"]["overall"]["iou"].get<double>();
-  const double oracle = summary["methods"]["oracle"]["overall"]["iou"].get<double>();
-  constexpr int W = 560, H = 360, L = 60, R = 20, T = 30, Bm = 50;
+// The lines over x = 1 .. the longest's length, each labelled at its right end.
+data::Image line_chart(const std::vector<Line>& lines, const std::string& x_label, const std::string& y_label) {
+  constexpr int W = 560, H = 360, L = 60, R = 90, T = 30, Bm = 50;
   data::Image im = blank(W, H);
   cv::Mat m = mat(im);
-  double lo = std::min(random, *std::min_element(curve.begin(), curve.end()));
-  double hi = std::max(oracle, *std::max_element(curve.begin(), curve.end()));
+  size_t n = 1;
+  double lo = 1, hi = 0;
+  for (const Line& l : lines) {
+    n = std::max(n, l.y.size());
+    for (double v : l.y) lo = std::min(lo, v), hi = std::max(hi, v);
+  }
   const double pad = std::max(0.01, 0.1 * (hi - lo));
   lo = std::max(0.0, lo - pad), hi = std::min(1.0, hi + pad);
-  auto px = [&](double k) { return int(L + (W - L - R) * (k - 1) / std::max(1.0, double(curve.size() - 1))); };
+  auto px = [&](double k) { return int(L + (W - L - R) * (k - 1) / std::max(1.0, double(n - 1))); };
   auto py = [&](double v) { return int(T + (H - T - Bm) * (hi - v) / std::max(1e-9, hi - lo)); };
   cv::rectangle(m, cv::Point(L, T), cv::Point(W - R, H - Bm), kGrey, 1);
   for (int i = 0; i <= 4; ++i) {
     const double v = lo + (hi - lo) * i / 4;
     text(m, fixed(v), 8, py(v) + 4, 0.4);
   }
-  for (size_t k = 1; k <= curve.size(); ++k) text(m, std::to_string(k), px(double(k)) - 4, H - Bm + 18, 0.4);
-  text(m, "view rank by p (1: 3D-NVS's choice)", L + 120, H - 12);
-  text(m, "mean IoU at " + fixed(summary["threshold"].get<double>(), 1), 8, 18);
-  cv::line(m, cv::Point(L, py(random)), cv::Point(W - R, py(random)), kRed, 1, cv::LINE_AA);
-  text(m, "random " + fixed(random), W - R - 110, py(random) - 5, 0.4, kRed);
-  cv::line(m, cv::Point(L, py(oracle)), cv::Point(W - R, py(oracle)), kGreen, 1, cv::LINE_AA);
-  text(m, "oracle " + fixed(oracle), W - R - 110, py(oracle) - 5, 0.4, kGreen);
-  for (size_t k = 0; k < curve.size(); ++k) {
-    const cv::Point p(px(double(k + 1)), py(curve[k]));
-    if (k) cv::line(m, cv::Point(px(double(k)), py(curve[k - 1])), p, kBlue, 2, cv::LINE_AA);
-    cv::circle(m, p, 4, kBlue, cv::FILLED, cv::LINE_AA);
+  for (size_t k = 1; k <= n; ++k) text(m, std::to_string(k), px(double(k)) - 4, H - Bm + 18, 0.4);
+  text(m, x_label, L + 100, H - 12);
+  text(m, y_label, 8, 18);
+  for (const Line& l : lines) {
+    if (l.y.empty()) continue;
+    const std::string label = l.label.empty() ? "" : l.label + " " + fixed(l.y.back());
+    if (l.y.size() == 1) {
+      cv::line(m, cv::Point(L, py(l.y[0])), cv::Point(W - R, py(l.y[0])), l.colour, 1, cv::LINE_AA);
+    } else {
+      for (size_t k = 0; k < l.y.size(); ++k) {
+        const cv::Point p(px(double(k + 1)), py(l.y[k]));
+        if (k) cv::line(m, cv::Point(px(double(k)), py(l.y[k - 1])), p, l.colour, 2, cv::LINE_AA);
+        cv::circle(m, p, 4, l.colour, cv::FILLED, cv::LINE_AA);
+      }
+    }
+    text(m, label, W - R + 4, py(l.y.back()) + 4, 0.4, l.colour);
   }
   return im;
+}
+
+}  // namespace
+
+data::Image rank_curve_figure(const nlohmann::ordered_json& summary) {
+  const double random = summary["methods"]["random"]["overall"]["iou"].get<double>();
+  const double oracle = summary["methods"]["oracle"]["overall"]["iou"].get<double>();
+  return line_chart({{"", summary.at("rank_curve").get<std::vector<double>>(), kBlue}, {"random", {random}, kRed}, {"oracle", {oracle}, kGreen}},
+                    "view rank by p (1: 3D-NVS's choice)", "mean IoU at " + fixed(summary["threshold"].get<double>(), 1));
+}
+
+data::Image sequential_figure(const nlohmann::ordered_json& summary) {
+  const nlohmann::ordered_json& s = summary.at("sequential");
+  std::vector<Line> lines;
+  const cv::Scalar colours[] = {kBlue, kRed, kGrey, kGreen};
+  size_t k = 0;
+  for (const auto& [method, m] : s["methods"].items()) lines.push_back({method, m["iou"].get<std::vector<double>>(), colours[k++ % 4]});
+  return line_chart(lines, "views taken (1: the base alone)", "mean IoU at " + fixed(s["threshold"].get<double>(), 1));
 }
 
 data::Image view_choice_figure(const nlohmann::ordered_json& summary, std::span<const data::View> views) {

@@ -14,6 +14,8 @@ namespace nvs::eval {
 
 // summarize()'s rank_curve, with the random and oracle levels as lines across.
 data::Image rank_curve_figure(const nlohmann::ordered_json& summary);
+// The sequential selection's IoU against the number of views, a line per selector.
+data::Image sequential_figure(const nlohmann::ordered_json& summary);
 // One panel per category: the view sphere unrolled (azimuth across, elevation up), a disc at each
 // view whose area is how often 3D-NVS chose it (view_choice), the views' indices beside them.
 data::Image view_choice_figure(const nlohmann::ordered_json& summary, std::span<const data::View> views);

@@ -21,6 +21,9 @@ std::string interval(const json& ci) {
   return b;
 }
 
+// " MEAN [LO, HI] |", a cell of a table (built by appending: GCC 12 warns wrongly about " " + string).
+std::string cell(double mean, const json& ci) { return std::string(" ").append(fixed(mean)).append(" ").append(interval(ci)).append(" |"); }
+
 // The table's columns: the selectors (3d-nvs first), then the oracle.
 std::vector<std::string> table_methods(const json& s) {
   std::vector<std::string> m;
@@ -79,6 +82,19 @@ std::vector<std::string> claims(const json& s) {
     }
     out.push_back(verdict(favourites.size() > 1) + "the chosen views differ between categories (the most chosen view: " + list + ")");
   }
+  if (s.contains("sequential")) {
+    // Sequential selection: 3D-NVS above each baseline object by object at every N >= 2.
+    const json& q = s["sequential"];
+    for (const auto& [name, d] : q["paired_differences"].items()) {
+      bool all = true;
+      std::string figures;
+      for (size_t n = 1; n < d["mean"].size(); ++n) {
+        all = all && d["ci95"][n][0].get<double>() > 0;
+        figures += (figures.empty() ? "" : ", ") + std::to_string(n + 1) + " views " + fixed(d["mean"][n].get<double>()) + " " + interval(d["ci95"][n]);
+      }
+      out.push_back(verdict(all) + "sequential selection: " + name + " above 0 object by object at every number of views (" + figures + ")");
+    }
+  }
   return out;
 }
 
@@ -121,6 +137,26 @@ std::string report_markdown(const json& s, const ReportInfo& info) {
   md.back() = '.';
   md += "\n\nSelection accuracy (3D-NVS picks a view as good as the oracle's): " + fixed(s["selection_accuracy"].get<double>()) +
         "; regret (oracle IoU minus 3D-NVS's): " + fixed(s["regret"].get<double>()) + ".\n";
+
+  if (s.contains("sequential")) {
+    const json& q = s["sequential"];
+    md += "\n## Sequential selection\n\nFrom each base view, views taken one at a time, each reconstruction fusing all views taken so "
+          "far; NVS-Net reads the mean trunk features of the views seen. Every selector takes a view not seen yet: 3d-nvs the most "
+          "probable, farthest the view farthest from its nearest seen view, oracle the best by ground truth (greedy), random "
+          "uniformly (" + std::to_string(q["draws"].get<int>()) + " seeded draws; each step scored by the mean over the unseen views). "
+          "Mean IoU over " + std::to_string(q["objects"].get<int64_t>()) + " objects with 95% intervals.\n\n| views |";
+    for (const auto& [name, m] : q["methods"].items()) md += " " + name + " |";
+    for (const auto& [name, d] : q["paired_differences"].items()) md += " " + name + " (paired) |";
+    md += "\n|---:|";
+    for (size_t i = 0; i < q["methods"].size() + q["paired_differences"].size(); ++i) md += "---:|";
+    md += "\n";
+    for (size_t n = 0; n < q["views"].size(); ++n) {
+      md += std::string("| ").append(std::to_string(n + 1)).append(" |");
+      for (const auto& [name, m] : q["methods"].items()) md += cell(m["iou"][n].get<double>(), m["ci95"][n]);
+      for (const auto& [name, d] : q["paired_differences"].items()) md += cell(d["mean"][n].get<double>(), d["ci95"][n]);
+      md += "\n";
+    }
+  }
 
   md += "\n## IoU against the view rank\n\n| rank |";
   const std::vector<double> curve = s["rank_curve"].get<std::vector<double>>();

@@ -46,12 +46,18 @@ std::vector<int> ranking(const BaseRecord& r) {
 }
 
 int farthest_view(int base, std::span<const data::View> views, std::span<const uint8_t> available) {
-  const glm::vec3 from = data::camera_position(views[size_t(base)], 1.0f);
+  return farthest_view(std::span<const int>(&base, 1), views, available);
+}
+
+int farthest_view(std::span<const int> seen, std::span<const data::View> views, std::span<const uint8_t> available) {
   int best = -1;
   float lowest = 2.0f;
   for (size_t i = 0; i < views.size(); ++i) {
-    const float c = glm::dot(from, data::camera_position(views[i], 1.0f));
-    if (int(i) != base && (available.empty() || available[i]) && c < lowest - 1e-6f) lowest = c, best = int(i);
+    if (std::find(seen.begin(), seen.end(), int(i)) != seen.end() || !(available.empty() || available[i])) continue;
+    const glm::vec3 at = data::camera_position(views[i], 1.0f);
+    float nearest = -2.0f;
+    for (int v : seen) nearest = std::max(nearest, glm::dot(at, data::camera_position(views[size_t(v)], 1.0f)));
+    if (nearest < lowest - 1e-6f) lowest = nearest, best = int(i);
   }
   return best;
 }
@@ -122,6 +128,16 @@ Interval bootstrap_mean(std::span<const double> values, std::span<const int> str
   return out;
 }
 
+Strata strata_of(std::span<const std::string> categories) {
+  Strata s;
+  s.categories.assign(categories.begin(), categories.end());
+  std::sort(s.categories.begin(), s.categories.end());
+  s.categories.erase(std::unique(s.categories.begin(), s.categories.end()), s.categories.end());
+  for (const std::string& c : categories)
+    s.of.push_back(int(std::lower_bound(s.categories.begin(), s.categories.end(), c) - s.categories.begin()));
+  return s;
+}
+
 nlohmann::ordered_json summarize(const std::vector<ObjectRecord>& records, std::span<const data::View> views, const SummaryOptions& o) {
   if (records.empty()) throw Error("eval: the " + o.split + " split has no objects");
   const int V = int(views.size());
@@ -130,16 +146,14 @@ nlohmann::ordered_json summarize(const std::vector<ObjectRecord>& records, std::
   for (const ObjectRecord& r : records)
     for (const BaseRecord& b : r.bases) ranks = std::min(ranks, ranking(b).size());
   const std::vector<std::string> methods = method_names(int(ranks), o.pix2vox);
-  std::vector<std::string> categories;
+  std::vector<std::string> names;
   for (const ObjectRecord& r : records) {
     if (r.bases.empty()) throw Error("eval: object " + r.category + "/" + r.id + " has no base view evaluated");
-    categories.push_back(r.category);
+    names.push_back(r.category);
   }
-  std::sort(categories.begin(), categories.end());
-  categories.erase(std::unique(categories.begin(), categories.end()), categories.end());
-  std::vector<int> stratum;
-  for (const ObjectRecord& r : records)
-    stratum.push_back(int(std::lower_bound(categories.begin(), categories.end(), r.category) - categories.begin()));
+  const Strata strata = strata_of(names);
+  const std::vector<std::string>& categories = strata.categories;
+  const std::vector<int>& stratum = strata.of;
 
   // An object's value of f: the mean over its base records.
   auto per_object = [&](auto f) {

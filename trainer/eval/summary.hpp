@@ -52,6 +52,9 @@ std::vector<int> ranking(const BaseRecord& r);
 // The view farthest from `base` on the sphere (the smallest cosine between the camera
 // directions) among the available ones (empty: all); ties by index.
 int farthest_view(int base, std::span<const data::View> views, std::span<const uint8_t> available = {});
+// The same for several seen views: the view whose largest cosine to any of them is the
+// smallest (greedy farthest-point sampling on the sphere).
+int farthest_view(std::span<const int> seen, std::span<const data::View> views, std::span<const uint8_t> available = {});
 // The other view the pix2vox-fixed comparison pairs with `base` for this object: fixed by the
 // object's name and the base, so every run and every model sees the same pairs.
 int fixed_partner(std::string_view category, std::string_view id, int base, int views);
@@ -69,6 +72,14 @@ struct Interval {
 // with replacement within each stratum (strata[i] is value i's), so every stratum keeps its
 // size: the overall mean weighted by object count, resampled per category. Draws fixed by seed.
 Interval bootstrap_mean(std::span<const double> values, std::span<const int> strata, int resamples, uint64_t seed);
+
+// The categories of a list of objects (by name, each once) and each object's index among them:
+// the strata of bootstrap_mean.
+struct Strata {
+  std::vector<std::string> categories;
+  std::vector<int> of;
+};
+Strata strata_of(std::span<const std::string> categories);
 
 struct SummaryOptions {
   std::string split = "test";

@@ -58,6 +58,7 @@ class Reader {
     return v.get<double>();
   }
   double number_or(const char* key, double otherwise) { return j_.contains(key) ? number(key) : otherwise; }
+  int small_int_or(const char* key, int otherwise, int lo, int hi) { return j_.contains(key) ? small_int(key, lo, hi) : otherwise; }
   bool boolean(const char* key) {
     const json& v = get(key);
     if (!v.is_boolean()) fail(key, "must be true or false, not " + v.dump());
@@ -139,6 +140,9 @@ void check_model(const ModelConfig& c, const std::string& where) {
   if (c.training.frozen_trunk_layers > modules)
     fail("training.frozen_trunk_layers", "is " + std::to_string(c.training.frozen_trunk_layers) + " but the trunk's stages have " +
                                              std::to_string(modules) + " modules");
+  if (c.training.seen_views >= c.views)
+    fail("training.seen_views", "is " + std::to_string(c.training.seen_views) + " but must leave a view unseen of the " + std::to_string(c.views));
+  if (c.mode == Mode::Pix2Vox && c.training.seen_views != 1) fail("training.seen_views", "must be 1 in pix2vox mode (pairs)");
   const AdamConfig& a = c.training.optimizer;
   if (!(a.lr > 0)) fail("training.optimizer.lr", "must be > 0");
   if (!(a.beta1 >= 0 && a.beta1 < 1)) fail("training.optimizer.beta1", "must be in [0, 1)");
@@ -254,6 +258,7 @@ json to_json(const ModelConfig& c) {
         {"seed", t.seed},
         {"log_every", t.log_every},
         {"frozen_trunk_layers", t.frozen_trunk_layers},
+        {"seen_views", t.seen_views},
         {"optimizer",
          {{"lr", a.lr},
           {"beta1", a.beta1},
@@ -322,6 +327,7 @@ ModelConfig from_json(const json& j, const std::string& where) {
   t.seed = training.unsigned_integer("seed");
   t.log_every = training.small_int("log_every", 1);
   t.frozen_trunk_layers = training.small_int("frozen_trunk_layers", 0);
+  t.seen_views = training.small_int_or("seen_views", 1, 1, 1024);
   Reader adam = training.object("optimizer");
   AdamConfig& a = t.optimizer;
   a.lr = adam.number("lr"), a.beta1 = adam.number("beta1"), a.beta2 = adam.number("beta2"), a.eps = adam.number("eps");

@@ -89,6 +89,11 @@ struct TrainingConfig {
   // nn.Sequential (each Conv2d, BatchNorm2d, activation and MaxPool2d one index), keep their
   // weights. The paper's "first 9 layers" of VGG16-bn: conv1_1 .. conv2_1 and its batch norm.
   int frozen_trunk_layers = 0;
+  // Sequential selection: each step, every sample has seen from 1 to seen_views views (the
+  // count drawn per step, the views per sample: the base and others at random), NVS-Net reads
+  // them and every candidate is fused with them all. 1 (a config leaving it out): the paper's
+  // pairs of a base view and a candidate.
+  int seen_views = 1;
   AdamConfig optimizer;
   bool operator==(const TrainingConfig&) const = default;
 };

@@ -20,18 +20,21 @@ int checked_batch(const ModelConfig& c, int batch) {
 
 }  // namespace
 
-NvsModel::NvsModel(Context& ctx, const ModelConfig& c, int batch)
+NvsModel::NvsModel(Context& ctx, const ModelConfig& c, int batch, int max_seen)
     : mode_(c.mode),
       B_(checked_batch(c, batch)),
       V_(c.mode == Mode::Nvs ? c.views : 2),
+      max_seen_(max_seen),
       dim_(c.voxel_dim),
       S_(int64_t(c.voxel_dim) * c.voxel_dim * c.voxel_dim),
       encoder_(ctx, {int64_t(B_) * V_, 3, c.image_size, c.image_size}, c.trunk),
       decoder_(ctx, encoder_.output_shape(), c.decoder.channels),
       scores_(ctx, decoder_.output_shape()),
-      fusion_(ctx, B_, V_, {1, c.voxel_dim, c.voxel_dim, c.voxel_dim}),
+      fusion_(ctx, B_, V_, max_seen, {1, c.voxel_dim, c.voxel_dim, c.voxel_dim}),
       refiner_(ctx, volume_of(int64_t(B_) * V_, c.voxel_dim), c.refiner.channels, c.refiner.fc_hidden),
       loss_fn_(ctx, B_, V_, S_) {
+  if (max_seen_ < 1 || max_seen_ >= V_ || (c.mode == Mode::Pix2Vox && max_seen_ != 1))
+    throw Error("NvsModel: from 1 to " + std::to_string(V_ - 1) + " seen views (1 in pix2vox mode), not " + std::to_string(max_seen_));
   build_score_net(scores_, c.fusion.channels);
   if (mode_ == Mode::Nvs)
     head_ = std::make_unique<NvsHead>(ctx, Shape{B_, encoder_.output_shape()[1], 8, 8}, c.nvs_head.channels, c.nvs_head.fc_hidden, V_);
@@ -68,32 +71,39 @@ void NvsModel::set_training(bool on) {
   refiner_.set_training(on);
 }
 
-void NvsModel::record_forward(Recorder& rec, const Tensor& images, const std::vector<int>& base) {
+void NvsModel::record_forward(Recorder& rec, const Tensor& images, const SeenViews& seen) {
   const Shape& in = encoder_.input_shape();
   if (images.shape() != Shape{B_, V_, 3, in[2], in[3]})
     throw Error("model: images " + shape_string(images.shape()) + ", expected " + shape_string({B_, V_, 3, in[2], in[3]}));
-  if (base.size() != size_t(B_)) throw Error("model: " + std::to_string(base.size()) + " base views for a batch of " + std::to_string(B_));
-  for (int v : base) {
-    if (v < 0 || v >= V_) throw Error("model: base view " + std::to_string(v) + " is not one of the " + std::to_string(V_) + " views");
-    if (mode_ == Mode::Pix2Vox && v != 0) throw Error("model (pix2vox): each pair's first view is its base (0), not " + std::to_string(v));
+  if (seen.size() != size_t(B_)) throw Error("model: seen views for " + std::to_string(seen.size()) + " samples, a batch of " + std::to_string(B_));
+  for (const std::vector<int>& s : seen) {
+    if (s.empty() || s.size() != seen.front().size() || int(s.size()) > max_seen_)
+      throw Error("model: every sample must have seen the same number of views, from 1 to " + std::to_string(max_seen_));
+    for (int v : s)
+      if (v < 0 || v >= V_) throw Error("model: seen view " + std::to_string(v) + " is not one of the " + std::to_string(V_) + " views");
+    if (mode_ == Mode::Pix2Vox && s.front() != 0) throw Error("model (pix2vox): each pair's first view is its base (0), not " + std::to_string(s.front()));
   }
   const Tensor& features = encoder_.forward(rec, images.reshape(in));
   if (head_) {
-    for (int b = 0; b < B_; ++b) {
-      const int64_t row = int64_t(b) * V_ + base[size_t(b)];
-      kernels::copy(rec, features.slice(row, row + 1), base_features_.slice(b, b + 1));
-    }
+    // NVS-Net's input: the mean of the seen views' trunk features.
+    const float share = 1.0f / float(seen.front().size());
+    kernels::fill(rec, base_features_, 0.0f);
+    for (int b = 0; b < B_; ++b)
+      for (int v : seen[size_t(b)]) {
+        const int64_t row = int64_t(b) * V_ + v;
+        kernels::axpy(rec, share, features.slice(row, row + 1), base_features_.slice(b, b + 1));
+      }
     kernels::softmax_forward(rec, head_->forward(rec, base_features_), p_, 1);
   }
   const Tensor& raw = decoder_.forward(rec, features);
-  refiner_.forward(rec, fusion_.forward(rec, scores_.forward(rec, raw), decoder_.coarse(), base));
+  refiner_.forward(rec, fusion_.forward(rec, scores_.forward(rec, raw), decoder_.coarse(), seen));
 }
 
-void NvsModel::record_step(Recorder& rec, const Tensor& images, const Tensor& voxels, const std::vector<int>& base) {
+void NvsModel::record_step(Recorder& rec, const Tensor& images, const Tensor& voxels, const SeenViews& seen) {
   const int64_t N = int64_t(B_) * V_;
   if (voxels.shape() != Shape{B_, S_}) throw Error("training step: voxels " + shape_string(voxels.shape()) + ", expected " + shape_string({B_, S_}));
   zero_grads(rec, params_);
-  record_forward(rec, images, base);
+  record_forward(rec, images, seen);
   loss_fn_.forward_backward(rec, reconstructions().reshape({B_, V_, S_}), p_, voxels, loss_, dv_, head_ ? dp_ : Tensor());
 
   // Backward.
@@ -107,11 +117,13 @@ void NvsModel::record_step(Recorder& rec, const Tensor& images, const Tensor& vo
   const Tensor& g_features = decoder_.backward(rec, g_raw);
   if (head_) {
     kernels::softmax_backward(rec, p_, dp_, dlogits_, 1);
-    const Tensor& g_base = head_->backward(rec, dlogits_);
-    for (int b = 0; b < B_; ++b) {
-      const int64_t row = int64_t(b) * V_ + base[size_t(b)];
-      kernels::axpy(rec, 1.0f, g_base.slice(b, b + 1), g_features.slice(row, row + 1));
-    }
+    const Tensor& g_input = head_->backward(rec, dlogits_);
+    const float share = 1.0f / float(seen.front().size());
+    for (int b = 0; b < B_; ++b)
+      for (int v : seen[size_t(b)]) {
+        const int64_t row = int64_t(b) * V_ + v;
+        kernels::axpy(rec, share, g_input.slice(b, b + 1), g_features.slice(row, row + 1));
+      }
   }
   encoder_.backward(rec, g_features);
 }

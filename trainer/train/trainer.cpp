@@ -31,6 +31,17 @@ namespace {
 
 constexpr uint64_t kViewStream = 3;  // apart from the loader's shuffle (1) and augmentation (2)
 
+// A sample's seen views for one step: its base, then count - 1 distinct others, all at random
+// (for count 1 the same draws as the base alone always took).
+model::SeenViews::value_type draw_seen_views(data::SeededRandom& draw, int views, int count) {
+  std::vector<int> seen = {int(draw.below(uint64_t(views)))};
+  while (int(seen.size()) < count) {
+    const int v = int(draw.below(uint64_t(views)));
+    if (std::find(seen.begin(), seen.end(), v) == seen.end()) seen.push_back(v);
+  }
+  return seen;
+}
+
 double seconds_since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
 
 // The run's config: a new run's from the preset and the command line; a resumed run's from
@@ -156,7 +167,7 @@ TrainResult train(Context& ctx, const TrainOptions& o, const std::atomic<bool>& 
   // A model too large for the device fails here, before any work: say what to change.
   std::unique_ptr<model::NvsModel> model_holder;
   try {
-    model_holder = std::make_unique<model::NvsModel>(ctx, config, B);
+    model_holder = std::make_unique<model::NvsModel>(ctx, config, B, tc.seen_views);
   } catch (const OutOfDeviceMemory& e) {
     throw Error(std::string(e.what()) + " (the model at batch " + std::to_string(B) + " does not fit " + ctx.profile().name +
                 "'s memory; a smaller --batch, or a smaller preset, may)");
@@ -269,17 +280,19 @@ TrainResult train(Context& ctx, const TrainOptions& o, const std::atomic<bool>& 
     while (const data::DeviceBatches::Slot* slot = train_batches.next()) {
       // Base views (3d-nvs) or view pairs (pix2vox) of this step: from (seed, step) alone.
       data::SeededRandom draw(data::mix_seed({tc.seed, kViewStream, uint64_t(step)}));
-      std::vector<int> base(size_t(B), 0), first(size_t(B), 0), second(size_t(B), 0);
+      std::vector<int> first(size_t(B), 0), second(size_t(B), 0);
+      model::SeenViews seen(size_t(B), {0});
+      const int seen_count = tc.seen_views > 1 ? 1 + int(draw.below(uint64_t(tc.seen_views))) : 1;
       for (int b = 0; b < B; ++b) {
         if (nvs) {
-          base[size_t(b)] = int(draw.below(uint64_t(V)));
+          seen[size_t(b)] = draw_seen_views(draw, V, seen_count);
         } else {
           first[size_t(b)] = int(draw.below(uint64_t(V)));
           second[size_t(b)] = (first[size_t(b)] + 1 + int(draw.below(uint64_t(V - 1)))) % V;
         }
       }
       if (!nvs) gather_pairs(rec, slot->images, first, second, pairs);
-      net.record_step(rec, nvs ? slot->images : pairs, slot->voxels, base);
+      net.record_step(rec, nvs ? slot->images : pairs, slot->voxels, seen);
       adam.step(rec, step + 1);
       rec.run();
       const float loss = net.loss().download()[0], grad_norm = std::sqrt(adam.grad_sumsq().download()[0]);
