@@ -7,6 +7,7 @@
 // in our convention (views.hpp) and the nearest of the 11 views the model chooses among.
 #include <algorithm>
 #include <cmath>
+#include <glm/gtc/constants.hpp>
 #include <map>
 
 #include "dataset.hpp"
@@ -19,7 +20,7 @@ namespace nvs::data {
 namespace fs = std::filesystem;
 using json = nlohmann::json;
 
-static constexpr double kDegrees = 180.0 / 3.14159265358979323846;
+static constexpr double kDegrees = 180.0 / glm::pi<double>();
 
 // position = d (cos e sin a, sin e, cos e cos a)  =>  a = atan2(x, z), e = asin(y / d).
 static ViewInfo view_from_camera(glm::vec3 p) {

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <glm/gtc/constants.hpp>
 #include <map>
 #include <set>
 
@@ -20,7 +21,7 @@ namespace fs = std::filesystem;
 
 float render_object_fraction() {
   const Camera camera;
-  return float(1.0 / (2.0 * camera.distance * std::tan(camera.fov * 3.14159265358979323846 / 360.0)));
+  return float(1.0 / (2.0 * camera.distance * std::tan(camera.fov * glm::pi<double>() / 360.0)));
 }
 
 namespace {

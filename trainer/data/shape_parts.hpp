@@ -4,6 +4,7 @@
 // their own vertices, but at bit-identical positions), counter-clockwise seen from outside, with
 // outward normals and per-part texture coordinates in [0, 1] that keep the aspect ratio. The
 // meshes carry no submeshes: the ShapeBuilder gives each part its material.
+#include <glm/gtc/constants.hpp>
 #include <glm/mat4x4.hpp>
 #include <glm/vec2.hpp>
 #include <glm/vec3.hpp>
@@ -13,7 +14,7 @@
 
 namespace nvs::data::parts {
 
-inline constexpr float kPi = 3.14159265f;  // for the generators' angles
+inline constexpr float kPi = glm::pi<float>();  // for the generators' angles
 
 // A polygon (simple, no three consecutive points on a line, either winding) in the xy plane,
 // extruded along z from z0 to z1: flat faces, caps triangulated by ear clipping.

@@ -3,6 +3,7 @@
 #include <array>
 #include <cmath>
 #include <glm/geometric.hpp>
+#include <glm/gtc/constants.hpp>
 #include <glm/gtc/matrix_transform.hpp>
 #include <string>
 
@@ -29,7 +30,7 @@ std::span<const View> view_set(int count) {
   return std::span<const View>(kViews.data(), size_t(count));
 }
 
-static float rad(float deg) { return deg * 3.14159265358979f / 180.0f; }
+static float rad(float deg) { return deg * glm::pi<float>() / 180.0f; }
 
 glm::vec3 camera_position(const View& v, float distance) {
   float a = rad(v.azimuth), e = rad(v.elevation);
