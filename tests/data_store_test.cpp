@@ -73,14 +73,14 @@ TEST_CASE("a directory reopened after a kill loses the dead writer's temporary f
   if (dead == 0) ::_exit(0);
   REQUIRE(dead > 0);
   ::waitpid(dead, nullptr, 0);
-  const std::string of_dead = "-" + std::to_string(dead) + "-0";
-  const std::string of_live = "-" + std::to_string(::getppid()) + "-0";  // a writer still at work
-  for (const std::string& name : std::vector<std::string>{".last.safetensors.tmp" + of_dead, ".config.json.tmp" + of_dead, ".index.json.tmp" + of_live,
-                                  "notes.tmp" + of_dead, ".x.tmp-abc", "config.json"})
+  // Temporary names as the writers make them: ".NAME.tmp-PID-N".
+  const std::string of_dead = std::to_string(dead).append("-0"), of_live = std::to_string(::getppid()).append("-0");  // the parent: at work
+  for (const std::string& name : std::vector<std::string>{".last.safetensors.tmp-" + of_dead, ".config.json.tmp-" + of_dead,
+                                                          ".index.json.tmp-" + of_live, "notes.tmp-" + of_dead, ".x.tmp-abc", "config.json"})
     write_file_atomically(dir / name, "x");
   remove_stale_temporaries(dir);
   std::vector<std::string> left;
   for (const auto& e : fs::directory_iterator(dir)) left.push_back(e.path().filename().string());
   std::sort(left.begin(), left.end());
-  CHECK(left == std::vector<std::string>{".index.json.tmp" + of_live, ".x.tmp-abc", "config.json", "notes.tmp" + of_dead});
+  CHECK(left == std::vector<std::string>{".index.json.tmp-" + of_live, ".x.tmp-abc", "config.json", "notes.tmp-" + of_dead});
 }

@@ -23,7 +23,7 @@ static_assert(sizeof(Vertex) == 32 && offsetof(Vertex, normal) == 12 && offsetof
 
 static constexpr int kTileColumns = 6;  // 24 views: 6 x 4 tiles
 
-Renderer::Renderer(Context& ctx, RenderOptions options) : options_(options), ctx_(ctx) {
+Renderer::Renderer(Context& ctx, RenderOptions options) : options_(options) {
   if (options_.size < 8 || options_.size > 1024) throw Error("render size " + std::to_string(options_.size) + " px: 8 to 1024 expected");
   RasterDesc d;
   d.name = "renderer";

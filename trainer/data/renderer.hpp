@@ -46,7 +46,6 @@ class Renderer {
 
  private:
   RenderOptions options_;
-  Context& ctx_;
   std::unique_ptr<Raster> raster_;
   std::shared_ptr<RasterTexture> plain_;
 };
