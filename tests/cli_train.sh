@@ -2,8 +2,8 @@
 # `nvs train` as a user runs it, on a tiny generated dataset and a tiny config of the small
 # preset's structure: the run directory, a resumed run equal to an uninterrupted one (the same
 # checkpoint bytes, the same metrics lines), Ctrl-C, a warm start from a pix2vox run, and the
-# refusals: a run directory already
-# in use, changed settings on resume, a truncated checkpoint, another model's checkpoint,
+# refusals: a run directory already holding a run, or
+# in use by another process, changed settings on resume, a truncated checkpoint, another model's checkpoint,
 # missing views, a non-finite loss.
 set -euo pipefail
 source "$(dirname "$0")/cli_lib.sh"
@@ -72,6 +72,18 @@ done
 sed 's/"fusion": {"channels": \[4, 1\]}/"fusion": {"channels": [2, 1]}/' "$tiny" >"$d/other.json"
 refused ".*/p/last.safetensors: made for another model: 'fusion.channels" train --data "$d/data" --preset "$d/other.json" --out "$d/o" --warm-start "$d/p/last.safetensors"
 refused "--warm-start .*: a resumed run keeps the weights" train "${args[@]}" --out "$d/w" --resume --warm-start "$d/p/last.safetensors"
+
+# Two runs into one directory at once: the second is refused while the first holds it, with or
+# without --resume (whichever it would need by then), and the first finishes untouched.
+"$nvs" train "${args[@]}" --out "$d/busy" --epochs 20 >"$d/busy.log" 2>&1 &
+busy=$!
+while [ ! -e "$d/busy/config.json" ] && kill -0 $busy 2>/dev/null; do sleep 0.05; done
+resume=(); [ -e "$d/busy/last.safetensors" ] && resume=(--resume)
+refused ".*/busy: in use by another nvs train" train "${args[@]}" --out "$d/busy" "${resume[@]}"
+kill -INT $busy
+status=0; wait $busy || status=$?
+[ "$status" = 130 ] || { cat "$d/busy.log"; fail "the first run did not stop cleanly on Ctrl-C ($status)"; }
+run "$d/log" train "${args[@]}" --out "$d/busy" --resume --max-steps 1 --epochs 20
 
 # Missing views: a view's image removed is an error naming it.
 victim=$(ls -d "$d"/data/chair/* | head -1)

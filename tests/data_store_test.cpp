@@ -84,3 +84,15 @@ TEST_CASE("a directory reopened after a kill loses the dead writer's temporary f
   std::sort(left.begin(), left.end());
   CHECK(left == std::vector<std::string>{".index.json.tmp-" + of_live, ".x.tmp-abc", "config.json", "notes.tmp-" + of_dead});
 }
+
+TEST_CASE("A directory held by one writer is refused to a second until the first lets go", "[store]") {
+  nvs::test::ScratchDir scratch("directory-lock");
+  {
+    const DirectoryLock first(scratch.path, "nvs train");
+    CHECK_THROWS_WITH(DirectoryLock(scratch.path, "nvs train"), Catch::Contains(": in use by another nvs train"));
+    RenderOptions ro;
+    ro.size = 16;
+    CHECK_THROWS_WITH(StoreWriter(scratch.path, 11, ro, 16), Catch::Contains(": in use by another nvs data make"));
+  }
+  CHECK_NOTHROW(DirectoryLock(scratch.path, "nvs train"));
+}

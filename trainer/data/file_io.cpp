@@ -2,6 +2,7 @@
 
 #include <fcntl.h>
 #include <signal.h>
+#include <sys/file.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -81,6 +82,20 @@ void remove_stale_temporaries(const fs::path& dir) {
     if (::kill(pid_t(pid), 0) != 0 && errno == ESRCH) fs::remove(e.path(), ec);
   }
 }
+
+DirectoryLock::DirectoryLock(const fs::path& dir, const std::string& user) {
+  const fs::path path = dir / ".lock";
+  fd_ = ::open(path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
+  if (fd_ < 0) throw Error(path.string() + ": cannot create (" + std::strerror(errno) + ")");
+  if (::flock(fd_, LOCK_EX | LOCK_NB) != 0) {
+    const int e = errno;
+    ::close(fd_);
+    throw Error(dir.string() + (e == EWOULDBLOCK ? ": in use by another " + user + " (one process at a time writes it)"
+                                                 : ": cannot lock (" + std::string(std::strerror(e)) + ")"));
+  }
+}
+
+DirectoryLock::~DirectoryLock() { ::close(fd_); }
 
 bool TextLines::next(std::string_view& line) {
   if (pos_ >= text_.size()) return false;

@@ -23,6 +23,21 @@ void write_file_atomically(const std::filesystem::path& path, std::string_view b
 // live process. A directory that a run (re)opens thus holds only whole files.
 void remove_stale_temporaries(const std::filesystem::path& dir);
 
+// An exclusive claim on a directory (flock on DIR/.lock) for as long as the object lives; the
+// system drops it when the process ends, however it ends. Throws nvs::Error naming the
+// directory and `user` when another process holds it: two runs writing one run directory or
+// one store would overwrite each other's files.
+class DirectoryLock {
+ public:
+  DirectoryLock(const std::filesystem::path& dir, const std::string& user);
+  ~DirectoryLock();
+  DirectoryLock(const DirectoryLock&) = delete;
+  DirectoryLock& operator=(const DirectoryLock&) = delete;
+
+ private:
+  int fd_ = -1;
+};
+
 // Lines of a text, numbered from 1, without their "\n" or "\r\n".
 class TextLines {
  public:

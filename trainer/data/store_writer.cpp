@@ -38,6 +38,7 @@ StoreWriter::StoreWriter(fs::path dir, int views, const RenderOptions& render, i
   fs::create_directories(dir_, ec);
   if (ec || !fs::is_directory(dir_)) throw Error(dir_.string() + ": cannot create the dataset directory (" + ec.message() + ")");
   if (::access(dir_.c_str(), W_OK) != 0) throw Error(dir_.string() + ": the dataset directory is not writable");
+  lock_ = std::make_unique<DirectoryLock>(dir_, "nvs data make");
   remove_stale_temporaries(dir_);  // a killed run's half-written index.json
   // Objects already there are kept, so they must have been made as this run would make them.
   const fs::path index = dir_ / store::kIndexFile;

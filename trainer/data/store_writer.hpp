@@ -3,11 +3,13 @@
 // under a temporary name and renamed into place when complete, so a killed run never leaves
 // half an object, and a rerun skips the objects already there.
 #include <filesystem>
+#include <memory>
 #include <span>
 #include <string>
 #include <vector>
 
 #include "dataset.hpp"
+#include "file_io.hpp"
 #include "mesh.hpp"
 #include "renderer.hpp"
 #include "views.hpp"
@@ -21,8 +23,9 @@ struct StoreObject {
 
 class StoreWriter {
  public:
-  // `views`: 11 or 24. Makes `dir` if needed; throws nvs::Error if it cannot be written, or if
-  // it holds a store made with other views, image size or voxel size.
+  // `views`: 11 or 24. Makes `dir` if needed and holds it (DirectoryLock) while it lives;
+  // throws nvs::Error if it cannot be written, another process writes it, or it holds a store
+  // made with other views, image size or voxel size.
   StoreWriter(std::filesystem::path dir, int views, const RenderOptions& render, int voxel_dim);
 
   std::filesystem::path object_dir(const StoreObject& o) const;
@@ -37,6 +40,7 @@ class StoreWriter {
   std::filesystem::path dir_;
   int views_, voxel_dim_;
   RenderOptions render_;
+  std::unique_ptr<DirectoryLock> lock_;
 };
 
 // One object's rendered views as the store holds them: NN.png and views.json in `dir`.

@@ -131,6 +131,7 @@ TrainResult train(Context& ctx, const TrainOptions& o, const std::atomic<bool>& 
 
   fs::create_directories(o.out, ec);
   if (ec) throw Error(o.out.string() + ": cannot create the run directory: " + ec.message());
+  const data::DirectoryLock lock(o.out, "nvs train");
   data::remove_stale_temporaries(o.out);  // a killed run's half-written checkpoint or config
   data::write_file_atomically(o.out / "config.json", model::to_json(config).dump(2) + "\n");
 
