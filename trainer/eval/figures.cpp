@@ -45,7 +45,7 @@ struct Line {
 
 // The lines over x = 1 .. the longest's length, each labelled at its right end.
 data::Image line_chart(const std::vector<Line>& lines, const std::string& x_label, const std::string& y_label) {
-  constexpr int W = 560, H = 360, L = 60, R = 90, T = 30, Bm = 50;
+  constexpr int W = 600, H = 360, L = 60, R = 130, T = 30, Bm = 50;
   data::Image im = blank(W, H);
   cv::Mat m = mat(im);
   size_t n = 1;
@@ -66,9 +66,15 @@ data::Image line_chart(const std::vector<Line>& lines, const std::string& x_labe
   for (size_t k = 1; k <= n; ++k) text(m, std::to_string(k), px(double(k)) - 4, H - Bm + 18, 0.4);
   text(m, x_label, L + 100, H - 12);
   text(m, y_label, 8, 18);
+  // Labels at their lines' right ends, moved apart where they would overlap (top to bottom).
+  std::vector<std::pair<int, size_t>> at;
+  for (size_t i = 0; i < lines.size(); ++i)
+    if (!lines[i].y.empty() && !lines[i].label.empty()) at.emplace_back(py(lines[i].y.back()) + 4, i);
+  std::sort(at.begin(), at.end());
+  for (size_t k = 1; k < at.size(); ++k) at[k].first = std::max(at[k].first, at[k - 1].first + 14);
+  for (const auto& [y, i] : at) text(m, lines[i].label + " " + fixed(lines[i].y.back()), W - R + 6, y, 0.4, lines[i].colour);
   for (const Line& l : lines) {
     if (l.y.empty()) continue;
-    const std::string label = l.label.empty() ? "" : l.label + " " + fixed(l.y.back());
     if (l.y.size() == 1) {
       cv::line(m, cv::Point(L, py(l.y[0])), cv::Point(W - R, py(l.y[0])), l.colour, 1, cv::LINE_AA);
     } else {
@@ -78,7 +84,6 @@ data::Image line_chart(const std::vector<Line>& lines, const std::string& x_labe
         cv::circle(m, p, 4, l.colour, cv::FILLED, cv::LINE_AA);
       }
     }
-    text(m, label, W - R + 4, py(l.y.back()) + 4, 0.4, l.colour);
   }
   return im;
 }
