@@ -129,15 +129,20 @@ void evaluate(const EvalArgs& a, const std::string& device) {
   };
   std::signal(SIGINT, on_interrupt);
 
-  auto run = [&](const std::vector<data::ObjectEntry>& objs, const std::string& label, int samples) {
-    eval::RecordOptions ro;
-    ro.bases = a.bases, ro.samples = samples;
-    Progress bar(label, objs.size());
-    ro.progress = [&](size_t done, size_t) { bar.update(done); };
-    eval::Records r = eval::record(ctx, *nvs.net, p2v ? p2v->net.get() : nullptr, pointers(objs), config.image_size, config.voxel_dim, ro, g_stop);
+  // A pass over `total` objects under a progress bar; `pass(progress)` gets the bar's callback.
+  auto with_progress = [](const std::string& label, size_t total, auto pass) {
+    Progress bar(label, total);
+    auto r = pass([&](size_t done, size_t) { bar.update(done); });
     bar.finish();
     if (g_stop) throw Error("eval: interrupted; nothing written");
     return r;
+  };
+  auto run = [&](const std::vector<data::ObjectEntry>& objs, const std::string& label, int samples) {
+    return with_progress(label, objs.size(), [&](auto progress) {
+      eval::RecordOptions ro;
+      ro.bases = a.bases, ro.samples = samples, ro.progress = progress;
+      return eval::record(ctx, *nvs.net, p2v ? p2v->net.get() : nullptr, pointers(objs), config.image_size, config.voxel_dim, ro, g_stop);
+    });
   };
   std::string threshold_source = "given by --threshold";
   if (!threshold && pix3d) {
@@ -166,12 +171,11 @@ void evaluate(const EvalArgs& a, const std::string& device) {
   if (a.views) {
     eval::SequenceOptions sq;
     sq.bases = a.bases, sq.views = a.views, sq.threshold = *threshold;
-    Progress bar("eval: sequential, " + std::to_string(a.views) + " views", objects.size());
-    sq.progress = [&](size_t done, size_t) { bar.update(done); };
     const std::vector<eval::SequenceRecord> seq =
-        eval::record_sequences(ctx, *nvs.net, pointers(objects), config.image_size, config.voxel_dim, sq, g_stop);
-    bar.finish();
-    if (g_stop) throw Error("eval: interrupted; nothing written");
+        with_progress("eval: sequential, " + std::to_string(a.views) + " views", objects.size(), [&](auto progress) {
+          sq.progress = progress;
+          return eval::record_sequences(ctx, *nvs.net, pointers(objects), config.image_size, config.voxel_dim, sq, g_stop);
+        });
     summary["sequential"] = eval::summarize_sequences(seq, eval::kThresholds[*threshold], sq.draws);
   }
 

@@ -37,6 +37,21 @@ data::BatchOptions in_order(int batch, int image_size, int threads) {
   return bo;
 }
 
+// The base views of a batch's objects (base_sample each) and the rounds that cover them: in
+// round r sample b takes its r-th base (its last again once it has no more, unscored).
+struct BatchBases {
+  std::vector<std::vector<int>> of;
+  size_t rounds = 0;
+  BatchBases(const data::Batch& batch, int views, int n) {
+    for (int b = 0; b < batch.size; ++b) {
+      of.push_back(base_sample(*batch.objects[size_t(b)], views, n));
+      rounds = std::max(rounds, of.back().size());
+    }
+  }
+  bool scored(int b, size_t round) const { return round < of[size_t(b)].size(); }
+  int base(int b, size_t round) const { return of[size_t(b)][std::min(round, of[size_t(b)].size() - 1)]; }
+};
+
 }  // namespace
 
 Records record(Context& ctx, model::NvsModel& nvs, model::NvsModel* pix2vox, const std::vector<const data::ObjectEntry*>& objects,
@@ -57,20 +72,13 @@ Records record(Context& ctx, model::NvsModel& nvs, model::NvsModel* pix2vox, con
     if (stop) break;
     const int n = slot->batch.size;
     const std::vector<float> t = slot->voxels.download();
-    std::vector<std::vector<int>> sample(static_cast<size_t>(n));
-    size_t rounds = 0;
-    for (int b = 0; b < n; ++b) {
-      const data::ObjectEntry& e = *slot->batch.objects[size_t(b)];
-      sample[size_t(b)] = base_sample(e, V, o.bases);
-      rounds = std::max(rounds, sample[size_t(b)].size());
-      out.objects.push_back({e.category, e.id, {}});
-    }
+    const BatchBases bases(slot->batch, V, o.bases);
+    for (int b = 0; b < n; ++b) out.objects.push_back({slot->batch.objects[size_t(b)]->category, slot->batch.objects[size_t(b)]->id, {}});
     ObjectRecord* first = &out.objects[out.objects.size() - size_t(n)];
-    for (size_t round = 0; round < rounds; ++round) {
+    for (size_t round = 0; round < bases.rounds; ++round) {
       std::vector<int> base(size_t(B), 0), partner(size_t(B), 1);
       for (int b = 0; b < n; ++b) {
-        const std::vector<int>& s = sample[size_t(b)];
-        base[size_t(b)] = s[std::min(round, s.size() - 1)];
+        base[size_t(b)] = bases.base(b, round);
         partner[size_t(b)] = fixed_partner(first[b].category, first[b].id, base[size_t(b)], V);
       }
       Recorder rec(ctx);
@@ -83,7 +91,7 @@ Records record(Context& ctx, model::NvsModel& nvs, model::NvsModel* pix2vox, con
       const std::vector<float> v = nvs.reconstructions().download(), p = nvs.probabilities().download();
       const std::vector<float> fixed = pix2vox ? pix2vox->reconstructions().download() : std::vector<float>();
       for (int b = 0; b < n; ++b) {
-        if (round >= sample[size_t(b)].size()) continue;
+        if (!bases.scored(b, round)) continue;
         const std::span<const float> target(t.data() + size_t(b) * size_t(S), size_t(S));
         auto volume = [&](const std::vector<float>& all, int pair, int pairs_per_sample) {
           return std::span<const float>(all.data() + (size_t(b) * size_t(pairs_per_sample) + size_t(pair)) * size_t(S), size_t(S));
@@ -163,26 +171,22 @@ std::vector<SequenceRecord> record_sequences(Context& ctx, model::NvsModel& nvs,
                                kThresholds[o.threshold]);
       }
     };
-    std::vector<std::vector<int>> sample(static_cast<size_t>(n));
-    size_t rounds = 0;
+    const BatchBases bases(slot->batch, V, o.bases);
     const size_t first = out.size();
     for (int b = 0; b < n; ++b) {
-      const data::ObjectEntry& e = *slot->batch.objects[size_t(b)];
-      sample[size_t(b)] = base_sample(e, V, o.bases);
-      rounds = std::max(rounds, sample[size_t(b)].size());
-      SequenceRecord r{e.category, e.id, {}};
+      SequenceRecord r{slot->batch.objects[size_t(b)]->category, slot->batch.objects[size_t(b)]->id, {}};
       for (auto& curve : r.iou) curve.assign(size_t(N), 0.0);
       out.push_back(std::move(r));
     }
-    for (size_t round = 0; round < rounds; ++round) {
-      model::SeenViews bases(static_cast<size_t>(n));
-      for (int b = 0; b < n; ++b) bases[size_t(b)] = {sample[size_t(b)][std::min(round, sample[size_t(b)].size() - 1)]};
-      forward(bases);  // shared by every sequence's first step
+    for (size_t round = 0; round < bases.rounds; ++round) {
+      model::SeenViews start(static_cast<size_t>(n));
+      for (int b = 0; b < n; ++b) start[size_t(b)] = {bases.base(b, round)};
+      forward(start);  // shared by every sequence's first step
       const std::vector<std::vector<float>> p1 = p;
       const std::vector<std::vector<double>> iou1 = iou;
       for (const Sequence& q : sequences) {
         const std::string_view method = kSequenceMethods[q.method];
-        model::SeenViews seen = bases;
+        model::SeenViews seen = start;
         std::vector<data::SeededRandom> draw;
         for (int b = 0; b < n; ++b)
           draw.emplace_back(data::mix_seed({data::object_hash(out[first + size_t(b)].category, out[first + size_t(b)].id),
@@ -190,8 +194,8 @@ std::vector<SequenceRecord> record_sequences(Context& ctx, model::NvsModel& nvs,
         p = p1, iou = iou1;
         // A sample's weight in its object's mean: each of its bases, and each of random's draws.
         auto add = [&](int b, int at, double value) {
-          if (round >= sample[size_t(b)].size()) return;
-          const double share = 1.0 / double(sample[size_t(b)].size()) / (method == "random" ? double(o.draws) : 1.0);
+          if (!bases.scored(b, round)) return;
+          const double share = 1.0 / double(bases.of[size_t(b)].size()) / (method == "random" ? double(o.draws) : 1.0);
           out[first + size_t(b)].iou[q.method][size_t(at)] += share * value;
         };
         for (int b = 0; b < n; ++b) add(b, 0, iou[size_t(b)][size_t(seen[size_t(b)][0])]);  // the base alone (with itself)

@@ -57,7 +57,6 @@ nlohmann::ordered_json summarize_sequences(const std::vector<SequenceRecord>& re
     names.push_back(r.category);
   }
   const Strata strata = strata_of(names);
-  auto interval_json = [](const Interval& i) { return nlohmann::ordered_json{i.lo, i.hi}; };
   auto column = [&](size_t m, size_t n) {
     std::vector<double> v;
     for (const SequenceRecord& r : records) v.push_back(r.iou[m][n]);

@@ -165,7 +165,6 @@ nlohmann::ordered_json summarize(const std::vector<ObjectRecord>& records, std::
     }
     return v;
   };
-  auto interval_json = [](const Interval& i) { return nlohmann::ordered_json{i.lo, i.hi}; };
 
   size_t bases = 0;
   for (const ObjectRecord& r : records) bases += r.bases.size();

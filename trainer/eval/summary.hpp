@@ -72,6 +72,8 @@ struct Interval {
 // with replacement within each stratum (strata[i] is value i's), so every stratum keeps its
 // size: the overall mean weighted by object count, resampled per category. Draws fixed by seed.
 Interval bootstrap_mean(std::span<const double> values, std::span<const int> strata, int resamples, uint64_t seed);
+// [lo, hi], as the JSON holds intervals.
+inline nlohmann::ordered_json interval_json(const Interval& i) { return nlohmann::ordered_json{i.lo, i.hi}; }
 
 // The categories of a list of objects (by name, each once) and each object's index among them:
 // the strata of bootstrap_mean.

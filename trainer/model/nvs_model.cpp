@@ -1,6 +1,7 @@
 #include "nvs_model.hpp"
 
 #include "engine/error.hpp"
+#include "kernels/activation.hpp"
 #include "kernels/elementwise.hpp"
 #include "kernels/softmax.hpp"
 #include "trainer/model/init.hpp"
@@ -87,11 +88,12 @@ void NvsModel::record_forward(Recorder& rec, const Tensor& images, const SeenVie
   if (head_) {
     // NVS-Net's input: the mean of the seen views' trunk features.
     const float share = 1.0f / float(seen.front().size());
-    kernels::fill(rec, base_features_, 0.0f);
     for (int b = 0; b < B_; ++b)
-      for (int v : seen[size_t(b)]) {
-        const int64_t row = int64_t(b) * V_ + v;
-        kernels::axpy(rec, share, features.slice(row, row + 1), base_features_.slice(b, b + 1));
+      for (size_t k = 0; k < seen[size_t(b)].size(); ++k) {
+        const int64_t row = int64_t(b) * V_ + seen[size_t(b)][k];
+        const Tensor src = features.slice(row, row + 1), dst = base_features_.slice(b, b + 1);
+        if (k == 0) kernels::scale(rec, share, src, dst);  // the first view's share; then the others' added
+        else kernels::axpy(rec, share, src, dst);
       }
     kernels::softmax_forward(rec, head_->forward(rec, base_features_), p_, 1);
   }
