@@ -23,8 +23,12 @@ target_compile_definitions(nvs-tests PRIVATE NVS_REFERENCE_DIR="${CMAKE_SOURCE_D
 # layer on; any validation message fails the test. Pipeline caches go to the build tree.
 # Mesa's own shader cache stays shared even where a test points XDG_CACHE_HOME elsewhere, so
 # lavapipe compiles each shader once per build tree, not once per test.
-file(MAKE_DIRECTORY ${CMAKE_BINARY_DIR}/test-cache/mesa)  # Mesa does not create missing parents
-set(NVS_TEST_ENV "NVS_VALIDATION=1;XDG_CACHE_HOME=${CMAKE_BINARY_DIR}/test-cache;MESA_SHADER_CACHE_DIR=${CMAKE_BINARY_DIR}/test-cache/mesa")
+# The sanitizer build points NVS_TEST_CACHE at the plain build's cache (scripts/reliability.sh):
+# lavapipe's compiled shaders do not depend on how our code was built, and LLVM compiling them
+# under ASan's allocator is ~6x slower, which would put the job past CI's time.
+set(NVS_TEST_CACHE ${CMAKE_BINARY_DIR}/test-cache CACHE PATH "where the tests keep pipeline and shader caches")
+file(MAKE_DIRECTORY ${NVS_TEST_CACHE}/mesa)  # Mesa does not create missing parents
+set(NVS_TEST_ENV "NVS_VALIDATION=1;XDG_CACHE_HOME=${NVS_TEST_CACHE};MESA_SHADER_CACHE_DIR=${NVS_TEST_CACHE}/mesa")
 # lavapipe compiles a shader on its first dispatch (the register-blocked GEMM takes ~15 s per
 # variant); one selftest first fills the shared shader cache so the other tests do not each
 # compile the same shaders again.
