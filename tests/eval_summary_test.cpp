@@ -168,6 +168,26 @@ TEST_CASE("The summary: per-object means over bases, category and overall means,
   CHECK(c[5].rfind("holds: the chosen views differ between categories", 0) == 0);
 }
 
+TEST_CASE("The interval claim says how many test objects would part intervals that overlap", "[eval]") {
+  // 3d-nvs 0.016 above random, each interval 0.03 either side: the widths together (0.06) are
+  // 3.75 gaps, so the intervals part at about 56 * 3.75^2 = 787.5 objects.
+  nlohmann::ordered_json s = {{"objects", 56}, {"rank_curve", {0.4, 0.3}}, {"view_choice", {{"chair", {1, 0}}, {"table", {0, 1}}}}};
+  auto method = [](double iou, double half) { return nlohmann::ordered_json{{"overall", {{"iou", iou}, {"ci95", {iou - half, iou + half}}}}}; };
+  s["methods"] = {{"3d-nvs", method(0.351, 0.03)}, {"random", method(0.335, 0.03)}, {"farthest", method(0.33, 0.03)}, {"oracle", method(0.4, 0.03)}};
+  s["paired_differences"]["3d-nvs - random"] = {{"mean", 0.016}, {"ci95", {0.01, 0.02}}};
+  std::vector<std::string> c = claims(s);
+  CHECK(c[0].rfind("does not hold: 3D-NVS above random with non-overlapping 95% intervals", 0) == 0);
+  CHECK_THAT(c[0], Catch::Contains("the gap 0.016 is within the half widths together (0.060)") && Catch::Contains("about 788 test objects, not 56"));
+  CHECK(c[1].rfind("holds: 3D-NVS above random object by object", 0) == 0);
+  // Apart, or not above at all: no estimate.
+  s["methods"]["3d-nvs"] = method(0.5, 0.03);
+  c = claims(s);
+  CHECK(c[0].rfind("holds: 3D-NVS above random", 0) == 0);
+  CHECK_THAT(c[0], !Catch::Contains("test objects"));
+  s["methods"]["3d-nvs"] = method(0.3, 0.03);
+  CHECK_THAT(claims(s)[0], !Catch::Contains("test objects"));
+}
+
 TEST_CASE("The base views of an object: all, or a sample fixed by its name", "[eval]") {
   const data::ObjectEntry e{.category = "chair", .id = "x"};
   CHECK(base_sample(e, 11, 0) == std::vector<int>{0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10});

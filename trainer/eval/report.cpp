@@ -1,6 +1,7 @@
 #include "report.hpp"
 
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <set>
 
@@ -32,6 +33,19 @@ std::vector<std::string> table_methods(const json& s) {
   return m;
 }
 
+// Why a gap can be real and the two intervals still overlap: each interval's width comes from
+// how much objects differ from one another, which both selectors share (the paired difference
+// removes it). The widths shrink as 1 / sqrt(objects), so at the measured gap the intervals part
+// at about objects * ((half width a + half width r) / gap)^2 test objects.
+std::string objects_to_part(const json& a, const json& r, int64_t objects) {
+  const double gap = a["iou"].get<double>() - r["iou"].get<double>();
+  const double widths = (a["ci95"][1].get<double>() - a["ci95"][0].get<double>() + r["ci95"][1].get<double>() - r["ci95"][0].get<double>()) / 2;
+  const double needed = double(objects) * (widths / gap) * (widths / gap);
+  return std::string("; the gap ").append(fixed(gap)).append(" is within the half widths together (").append(fixed(widths)).append(
+      "), which come from the spread between objects: at this gap they would part at about ").append(std::to_string(int64_t(std::ceil(needed)))).append(
+      " test objects, not ").append(std::to_string(objects));
+}
+
 }  // namespace
 
 std::vector<std::string> claims(const json& s) {
@@ -44,7 +58,8 @@ std::vector<std::string> claims(const json& s) {
     const bool above = a["iou"].get<double>() > r["iou"].get<double>();
     const bool apart = a["ci95"][0].get<double>() > r["ci95"][1].get<double>();
     out.push_back(verdict(above && apart) + "3D-NVS above random with non-overlapping 95% intervals (3d-nvs " + fixed(a["iou"].get<double>()) + " " +
-                  interval(a["ci95"]) + ", random " + fixed(r["iou"].get<double>()) + " " + interval(r["ci95"]) + ")");
+                  interval(a["ci95"]) + ", random " + fixed(r["iou"].get<double>()) + " " + interval(r["ci95"]) + ")" +
+                  (above && !apart ? objects_to_part(a, r, s["objects"].get<int64_t>()) : ""));
     const json& d = s["paired_differences"]["3d-nvs - random"];
     out.push_back(verdict(d["ci95"][0].get<double>() > 0) + "3D-NVS above random object by object: the paired difference " +
                   fixed(d["mean"].get<double>()) + " " + interval(d["ci95"]) + " excludes 0");
