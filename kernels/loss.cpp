@@ -10,6 +10,7 @@ namespace nvs::kernels {
 namespace {
 
 struct BcePush {
+  FastDivisor div_N, div_K;  // first: a uvec2 is 8-byte aligned in the shader's block
   int32_t B, K, N;
   float eps;
   int32_t v_off, p_off, t_off, dr_off, o_off;
@@ -60,7 +61,7 @@ void WeightedBce::forward_backward(Recorder& rec, const Tensor& V, const Tensor&
   if (dV.defined()) need(op, "dV", dV, {B_, K_, N_});
   if (dp.defined()) need(op, "dp", dp, {B_, K_});
   Context& ctx = rec.context();
-  const BcePush base{int32_t(B_), int32_t(K_), int32_t(N_), eps_, 0, 0, 0, 0, 0};
+  const BcePush base{fast_divisor(uint32_t(N_)), fast_divisor(uint32_t(K_)), int32_t(B_), int32_t(K_), int32_t(N_), eps_, 0, 0, 0, 0, 0};
   auto g0 = grid_1d(ctx, uint64_t(B_ * N_), 256);
   bce_pass(rec, 0, true, base, V, p, t, dr_, terms_, g0.x, g0.y);
   sum(rec, terms_, loss, scratch_);
@@ -80,7 +81,7 @@ void bce(Recorder& rec, const Tensor& r, const Tensor& t, const Tensor& loss, co
   const int64_t n = r.numel();
   Tensor terms = Tensor::empty(ctx, {n});
   Tensor grad = dr.defined() ? dr : Tensor::empty(ctx, {n});
-  const BcePush base{1, 1, int32_t(n), eps, 0, 0, 0, 0, 0};
+  const BcePush base{fast_divisor(uint32_t(n)), fast_divisor(1), 1, 1, int32_t(n), eps, 0, 0, 0, 0, 0};
   auto g0 = grid_1d(ctx, uint64_t(n), 256);
   bce_pass(rec, 0, false, base, r, r, t, grad, terms, g0.x, g0.y);
   sum(rec, terms, loss);
@@ -94,13 +95,16 @@ void iou_counts(Recorder& rec, const Tensor& pred, const Tensor& target, const s
   need("iou", "counts", counts, {B, 2, T});
   Context& ctx = rec.context();
   AlignedArg gp = aligned_arg(pred, Access::Read), gt = aligned_arg(target, Access::Read), gc = aligned_arg(counts, Access::Write);
+  const bool v4 = vec4_fits(N, {gp, gt});  // N a multiple of 4: every sample starts on a vec4 too
+  const int32_t w = v4 ? 4 : 1;
   struct {
-    int32_t N, T, pred_off, target_off, counts_off;
+    int32_t N, pred_off, target_off, counts_off;
     float th[8];
-  } p{int32_t(N), int32_t(T), int32_t(gp.offset), int32_t(gt.offset), int32_t(gc.offset), {}};
+  } p{int32_t(N) / w, int32_t(gp.offset) / w, int32_t(gt.offset) / w, int32_t(gc.offset), {}};
   std::copy(thresholds.begin(), thresholds.end(), p.th);
   constexpr uint32_t kLocal = 64;
-  rec.dispatch(pipeline(ctx, "iou", "iou", {BindingKind::Storage, BindingKind::Storage, BindingKind::Storage}, {kLocal}, sizeof p),
+  rec.dispatch(pipeline(ctx, "iou", "iou_t" + std::to_string(T) + (v4 ? "_vec4" : ""), {BindingKind::Storage, BindingKind::Storage, BindingKind::Storage},
+                        {kLocal, uint32_t(T), v4 ? 1u : 0u}, sizeof p),
                {gp.arg, gt.arg, gc.arg}, p, uint32_t(B));
 }
 

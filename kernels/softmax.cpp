@@ -19,8 +19,9 @@ static void softmax(Recorder& rec, bool backward, const Tensor& a, const Tensor*
   AlignedArg ga = aligned_arg(a, Access::Read), go = aligned_arg(out, Access::Write);
   AlignedArg gg = g ? aligned_arg(*g, Access::Read) : ga;
   struct {
+    FastDivisor div_inner;
     int32_t outer, axis, inner, a_off, g_off, o_off;
-  } p{int32_t(outer), int32_t(a.size(axis)), int32_t(inner), int32_t(ga.offset), int32_t(gg.offset), int32_t(go.offset)};
+  } p{fast_divisor(uint32_t(inner)), int32_t(outer), int32_t(a.size(axis)), int32_t(inner), int32_t(ga.offset), int32_t(gg.offset), int32_t(go.offset)};
   constexpr uint32_t kLocal = 64;
   auto grid = grid_1d(ctx, uint64_t(outer * inner), kLocal);
   rec.dispatch(pipeline(ctx, "softmax", backward ? "softmax_backward" : "softmax_forward",

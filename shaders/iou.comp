@@ -1,39 +1,48 @@
 #version 450
 #extension GL_GOOGLE_include_directive : require
+#extension GL_EXT_control_flow_attributes : require
 // IoU counts for evaluation, one workgroup per sample and up to 8 thresholds at once: a voxel
 // is predicted at threshold th when pred >= th (as Pix2Vox), occupied when target > 0.5.
 // inter[b][j] and uni[b][j] are counts (exact in float up to 2^24 voxels).
+// T, the number of thresholds, is specialised so that the per-threshold counters stay in
+// registers (a runtime bound makes llvmpipe index them in memory); VEC4 reads four voxels per
+// lane through vec4 views of the same buffers (when kernels::vec4_fits()).
 layout(local_size_x_id = 0) in;
+layout(constant_id = 1) const int T = 1;
+layout(constant_id = 2) const bool VEC4 = false;
 layout(binding = 0) readonly buffer Pred { float pred[]; };
 layout(binding = 1) readonly buffer Target { float target[]; };
+layout(binding = 0) readonly buffer Pred4 { vec4 pred4[]; };
+layout(binding = 1) readonly buffer Target4 { vec4 target4[]; };
 layout(binding = 2) writeonly buffer Counts { float counts[]; };  // B x 2 x T: intersections, unions
-layout(push_constant) uniform Push { int N, T; int pred_off, target_off, counts_off; float th[8]; } p;
+layout(push_constant) uniform Push { int N; int pred_off, target_off, counts_off; float th[8]; } p;  // N, offsets in vec4s when VEC4
 const int L = int(gl_WorkGroupSize.x);
-shared uint partial[L][16];
+shared uint partial[L][2 * T];
 
 void main() {
   const int b = int(gl_WorkGroupID.x), lane = int(gl_LocalInvocationID.x);
-  uint inter[8], uni[8];
-  for (int j = 0; j < 8; ++j) inter[j] = 0u, uni[j] = 0u;
+  uint inter[T], uni[T];
+  [[unroll]] for (int j = 0; j < T; ++j) inter[j] = 0u, uni[j] = 0u;
   for (int n = lane; n < p.N; n += L) {
-    const float pv = pred[p.pred_off + b * p.N + n];
-    const bool occ = target[p.target_off + b * p.N + n] > 0.5;
-    for (int j = 0; j < p.T; ++j) {
-      const bool on = pv >= p.th[j];
-      inter[j] += uint(on && occ);
-      uni[j] += uint(on || occ);
+    const vec4 pv = VEC4 ? pred4[p.pred_off + b * p.N + n] : vec4(pred[p.pred_off + b * p.N + n]);
+    const bvec4 occ = greaterThan(VEC4 ? target4[p.target_off + b * p.N + n] : vec4(target[p.target_off + b * p.N + n]), vec4(0.5));
+    [[unroll]] for (int j = 0; j < T; ++j) {
+      const bvec4 on = greaterThanEqual(pv, vec4(p.th[j]));
+      const uvec4 i4 = uvec4(on) & uvec4(occ), u4 = uvec4(on) | uvec4(occ);
+      inter[j] += VEC4 ? i4.x + i4.y + i4.z + i4.w : i4.x;
+      uni[j] += VEC4 ? u4.x + u4.y + u4.z + u4.w : u4.x;
     }
   }
-  for (int j = 0; j < 8; ++j) partial[lane][j] = inter[j], partial[lane][8 + j] = uni[j];
+  [[unroll]] for (int j = 0; j < T; ++j) partial[lane][j] = inter[j], partial[lane][T + j] = uni[j];
   barrier();
   for (int w = L / 2; w > 0; w /= 2) {
     if (lane < w)
-      for (int j = 0; j < 16; ++j) partial[lane][j] += partial[lane + w][j];
+      [[unroll]] for (int j = 0; j < 2 * T; ++j) partial[lane][j] += partial[lane + w][j];
     barrier();
   }
   if (lane == 0)
-    for (int j = 0; j < p.T; ++j) {
-      counts[p.counts_off + (b * 2) * p.T + j] = float(partial[0][j]);
-      counts[p.counts_off + (b * 2 + 1) * p.T + j] = float(partial[0][8 + j]);
+    [[unroll]] for (int j = 0; j < T; ++j) {
+      counts[p.counts_off + (b * 2) * T + j] = float(partial[0][j]);
+      counts[p.counts_off + (b * 2 + 1) * T + j] = float(partial[0][T + j]);
     }
 }

@@ -9,11 +9,15 @@ layout(constant_id = 1) const bool BACKWARD = false;
 layout(binding = 0) readonly buffer A { float a[]; };   // forward: x; backward: y
 layout(binding = 1) readonly buffer G { float g[]; };   // backward: gy
 layout(binding = 2) writeonly buffer O { float o[]; };
-layout(push_constant) uniform Push { int outer, axis, inner, a_off, g_off, o_off; } p;
+layout(push_constant) uniform Push {
+  uvec2 div_inner;  // fast_div() by inner: a division per line was the pass's cost on CPU devices
+  int outer, axis, inner, a_off, g_off, o_off;
+} p;
 void main() {
   const int line = int(flat_index());
   if (line >= p.outer * p.inner) return;
-  const int base = (line / p.inner) * p.axis * p.inner + line % p.inner;
+  const int q = int(fast_div(uint(line), p.div_inner));
+  const int base = q * p.axis * p.inner + (line - q * p.inner);
   if (!BACKWARD) {
     float m = -1.0 / 0.0;
     for (int j = 0; j < p.axis; ++j) m = max(m, a[p.a_off + base + j * p.inner]);

@@ -15,7 +15,12 @@ layout(binding = 1) readonly buffer P { float pr[]; };
 layout(binding = 2) readonly buffer T { float t[]; };
 layout(binding = 3) buffer DR { float dr[]; };      // MODE 0 writes, 1 and 2 read
 layout(binding = 4) writeonly buffer Out { float o[]; };  // MODE 0: loss terms; 1: dV; 2: dp
-layout(push_constant) uniform Push { int B, K, N; float eps; int v_off, p_off, t_off, dr_off, o_off; } p;
+layout(push_constant) uniform Push {
+  uvec2 div_N, div_K;  // fast_div() by N and by K: the index maps divide every element's index
+  int B, K, N;
+  float eps;
+  int v_off, p_off, t_off, dr_off, o_off;
+} p;
 const int L = int(gl_WorkGroupSize.x);
 shared float partial[L];
 
@@ -23,7 +28,7 @@ void main() {
   if (MODE == 0) {
     const int i = int(flat_index());
     if (i >= p.B * p.N) return;
-    const int b = i / p.N, n = i - b * p.N;
+    const int b = int(fast_div(uint(i), p.div_N)), n = i - b * p.N;
     float r = 0.0;
     if (WEIGHTED) {
       for (int k = 0; k < p.K; ++k) r = fma(pr[p.p_off + b * p.K + k], v[p.v_off + (b * p.K + k) * p.N + n], r);
@@ -39,10 +44,10 @@ void main() {
   } else if (MODE == 1) {
     const int i = int(flat_index());
     if (i >= p.B * p.K * p.N) return;
-    const int bk = i / p.N, n = i - bk * p.N, b = bk / p.K;
+    const int bk = int(fast_div(uint(i), p.div_N)), n = i - bk * p.N, b = int(fast_div(uint(bk), p.div_K));
     o[p.o_off + i] = pr[p.p_off + bk] * dr[p.dr_off + b * p.N + n];
   } else {
-    const int bk = int(gl_WorkGroupID.x), lane = int(gl_LocalInvocationID.x), b = bk / p.K;
+    const int bk = int(gl_WorkGroupID.x), lane = int(gl_LocalInvocationID.x), b = int(fast_div(uint(bk), p.div_K));
     float s = 0.0;
     for (int n = lane; n < p.N; n += L) s = fma(v[p.v_off + bk * p.N + n], dr[p.dr_off + b * p.N + n], s);
     partial[lane] = s;

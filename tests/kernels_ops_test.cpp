@@ -165,13 +165,14 @@ TEST_CASE("The fused weighted BCE, plain BCE and IoU counts match the reference"
     WeightedBce loss(ctx, B, K, N);
     Tensor TV = Tensor::from(ctx, {B, K, N}, V), TP = Tensor::from(ctx, {B, K}, p), TT = Tensor::from(ctx, {B, N}, t);
     Tensor L = Tensor::empty(ctx, {1}), DV = Tensor::empty(ctx, {B, K, N}), DP = Tensor::empty(ctx, {B, K});
-    Tensor L2 = Tensor::empty(ctx, {1}), DR = Tensor::empty(ctx, {B, N}), C = Tensor::empty(ctx, {B, 2, 4});
+    Tensor L2 = Tensor::empty(ctx, {1}), DR = Tensor::empty(ctx, {B, N}), C = Tensor::empty(ctx, {B, 2, 4}), C1 = Tensor::empty(ctx, {B, 2, 1});
     Tensor R = Tensor::from(ctx, {B, N}, std::vector<float>(V.begin(), V.begin() + B * N));
     const std::vector<float> th{0.2f, 0.3f, 0.4f, 0.5f};
     Recorder rec(ctx);
     loss.forward_backward(rec, TV, TP, TT, L, DV, DP);
     bce(rec, R, TT, L2, DR);
     iou_counts(rec, R, TT, th, C);
+    iou_counts(rec, R, TT, {0.7f}, C1);  // the count of thresholds is specialised: another variant
     rec.run();
     std::vector<float> dv(V.size()), dp(p.size()), dr(t.size());
     const double want = ref::weighted_bce(V, p, t, B, K, N, 1e-7f, dv, dp);
@@ -183,6 +184,7 @@ TEST_CASE("The fused weighted BCE, plain BCE and IoU counts match the reference"
     CHECK(L2.download()[0] == Approx(want2).epsilon(1e-5));
     CHECK(test::max_scaled_error(DR.download(), dr) < 1e-6);
     CHECK(C.download() == ref::iou_counts(std::span<const float>(V).first(size_t(B * N)), t, B, th));
+    CHECK(C1.download() == ref::iou_counts(std::span<const float>(V).first(size_t(B * N)), t, B, {0.7f}));
   }
 }
 

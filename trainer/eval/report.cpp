@@ -61,8 +61,8 @@ std::vector<std::string> claims(const json& s) {
                   interval(a["ci95"]) + ", random " + fixed(r["iou"].get<double>()) + " " + interval(r["ci95"]) + ")" +
                   (above && !apart ? objects_to_part(a, r, s["objects"].get<int64_t>()) : ""));
     const json& d = s["paired_differences"]["3d-nvs - random"];
-    out.push_back(verdict(d["ci95"][0].get<double>() > 0) + "3D-NVS above random object by object: the paired difference " +
-                  fixed(d["mean"].get<double>()) + " " + interval(d["ci95"]) + " excludes 0");
+    out.push_back(verdict(d["ci95"][0].get<double>() > 0) + "3D-NVS above random object by object: the paired difference's interval above 0 (" +
+                  fixed(d["mean"].get<double>()) + " " + interval(d["ci95"]) + ")");
   }
   {
     const json f = overall("farthest"), r = overall("random");
