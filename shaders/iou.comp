@@ -15,7 +15,7 @@ layout(binding = 1) readonly buffer Target { float target[]; };
 layout(binding = 0) readonly buffer Pred4 { vec4 pred4[]; };
 layout(binding = 1) readonly buffer Target4 { vec4 target4[]; };
 layout(binding = 2) writeonly buffer Counts { float counts[]; };  // B x 2 x T: intersections, unions
-layout(push_constant) uniform Push { int N; int pred_off, target_off, counts_off; float th[8]; } p;  // N, offsets in vec4s when VEC4
+layout(push_constant) uniform Push { int N; int pred_off, target_off, counts_off; float th[8]; } p;  // N and the pred, target offsets in vec4s when VEC4
 const int L = int(gl_WorkGroupSize.x);
 shared uint partial[L][2 * T];
 
