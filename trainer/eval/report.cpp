@@ -35,11 +35,12 @@ std::vector<std::string> table_methods(const json& s) {
 
 // Why a gap can be real and the two intervals still overlap: each interval's width comes from
 // how much objects differ from one another, which both selectors share (the paired difference
-// removes it). The widths shrink as 1 / sqrt(objects), so at the measured gap the intervals part
-// at about objects * ((half width a + half width r) / gap)^2 test objects.
+// removes it). The intervals overlap while the gap is within 3d-nvs's lower half width plus
+// random's upper one; those shrink as 1 / sqrt(objects), so at the measured gap the intervals
+// part at about objects * (widths / gap)^2 test objects.
 std::string objects_to_part(const json& a, const json& r, int64_t objects) {
   const double gap = a["iou"].get<double>() - r["iou"].get<double>();
-  const double widths = (a["ci95"][1].get<double>() - a["ci95"][0].get<double>() + r["ci95"][1].get<double>() - r["ci95"][0].get<double>()) / 2;
+  const double widths = a["iou"].get<double>() - a["ci95"][0].get<double>() + r["ci95"][1].get<double>() - r["iou"].get<double>();
   const double needed = double(objects) * (widths / gap) * (widths / gap);
   return std::string("; the gap ").append(fixed(gap)).append(" is within the half widths together (").append(fixed(widths)).append(
       "), which come from the spread between objects: at this gap they would part at about ").append(std::to_string(int64_t(std::ceil(needed)))).append(
