@@ -192,7 +192,7 @@ const Pipeline& PipelineCache::get(const PipelineDesc& d) {
   std::vector<VkDescriptorSetLayoutBinding> binds;
   for (uint32_t i = 0; i < d.bindings.size(); ++i)
     binds.push_back({i,
-                     d.bindings[i] == BindingKind::Texel ? VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER : VK_DESCRIPTOR_TYPE_STORAGE_BUFFER,
+                     is_texel(d.bindings[i]) ? VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER : VK_DESCRIPTOR_TYPE_STORAGE_BUFFER,
                      1, VK_SHADER_STAGE_COMPUTE_BIT, nullptr});
   VkDescriptorSetLayoutCreateInfo sl{VK_STRUCTURE_TYPE_DESCRIPTOR_SET_LAYOUT_CREATE_INFO};
   if (ctx_.push_descriptors()) sl.flags = VK_DESCRIPTOR_SET_LAYOUT_CREATE_PUSH_DESCRIPTOR_BIT_KHR;

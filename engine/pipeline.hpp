@@ -19,9 +19,13 @@ namespace nvs {
 class Context;
 
 enum class BindingKind {
-  Storage,  // storage buffer (read and write)
-  Texel,    // uniform texel buffer, RGBA32F: the vectorised read path on lavapipe
+  Storage,      // storage buffer (read and write)
+  Texel,        // uniform texel buffer, RGBA32F: the vectorised read path on lavapipe
+  TexelScalar,  // uniform texel buffer, R32F: the same for reads of one float at any index
 };
+inline bool is_texel(BindingKind k) { return k != BindingKind::Storage; }
+inline VkFormat texel_format(BindingKind k) { return k == BindingKind::Texel ? VK_FORMAT_R32G32B32A32_SFLOAT : VK_FORMAT_R32_SFLOAT; }
+inline VkDeviceSize texel_bytes(BindingKind k) { return k == BindingKind::Texel ? 16 : 4; }
 
 struct PipelineDesc {
   std::string name;                  // the kernel's name in profiles and errors

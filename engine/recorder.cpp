@@ -123,13 +123,15 @@ void Recorder::dispatch(const Pipeline& p, std::span<const Arg> args, const void
     const std::string which = "binding " + std::to_string(i);
     if (!r.buffer) fail(which + " has no buffer");
     if (r.offset + r.size > r.buffer->size()) fail(which + " range lies outside its buffer");
-    if (p.bindings[i] == BindingKind::Texel) {
-      if (r.offset % prof.min_texel_offset_alignment || r.size % 16)
-        fail(which + ": texel views need 16-byte sizes and offsets aligned to " + std::to_string(prof.min_texel_offset_alignment));
-      if (r.size / 16 > prof.max_texel_buffer_elements)
+    if (is_texel(p.bindings[i])) {
+      const VkDeviceSize texel = texel_bytes(p.bindings[i]);
+      if (r.offset % prof.min_texel_offset_alignment || r.size % texel)
+        fail(which + ": texel views need sizes in whole texels (" + std::to_string(texel) + " bytes) and offsets aligned to " +
+             std::to_string(prof.min_texel_offset_alignment));
+      if (r.size / texel > prof.max_texel_buffer_elements)
         fail(which + " is " + mib(r.size) + ", over this device's maxTexelBufferElements of " +
              std::to_string(prof.max_texel_buffer_elements) + " texels");
-      views[i] = r.buffer->texel_view(VK_FORMAT_R32G32B32A32_SFLOAT, r.offset, r.size);
+      views[i] = r.buffer->texel_view(texel_format(p.bindings[i]), r.offset, r.size);
     } else {
       if (r.offset % prof.min_storage_offset_alignment)
         fail(which + " offset " + std::to_string(r.offset) + " is not aligned to minStorageBufferOffsetAlignment " +
@@ -151,7 +153,7 @@ void Recorder::dispatch(const Pipeline& p, std::span<const Arg> args, const void
     w[i] = {VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET};
     w[i].dstBinding = uint32_t(i);
     w[i].descriptorCount = 1;
-    if (p.bindings[i] == BindingKind::Texel) {
+    if (is_texel(p.bindings[i])) {
       w[i].descriptorType = VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER;
       w[i].pTexelBufferView = &views[i];
     } else {

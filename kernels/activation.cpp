@@ -29,19 +29,22 @@ void pointwise(Recorder& rec, const char* op, Act a, bool backward, const Tensor
   Context& ctx = rec.context();
   AlignedArg ga = aligned_arg(in, Access::Read), go = aligned_arg(out, Access::Write);
   AlignedArg gg = g ? aligned_arg(*g, Access::Read) : ga;
-  const bool v4 = vec4_fits(in.numel(), {ga, gg, go});
+  AlignedArg ta = texel_arg(in), tg = g ? texel_arg(*g) : ta;
+  const bool v4 = vec4_fits(in.numel(), {ta, tg, go});
   const int32_t w = v4 ? 4 : 1;
   struct {
     int32_t n;
     float param, scale;
-    int32_t a_off, g_off, o_off;
-  } p{int32_t(in.numel()) / w, param, s, int32_t(ga.offset) / w, int32_t(gg.offset) / w, int32_t(go.offset) / w};
+    int32_t a_off, g_off, o_off, a4_off, g4_off;
+  } p{int32_t(in.numel()) / w, param, s, int32_t(ga.offset), int32_t(gg.offset), int32_t(go.offset) / w, int32_t(ta.offset) / 4,
+      int32_t(tg.offset) / 4};
   constexpr uint32_t kLocal = 256;
   auto grid = grid_1d(ctx, uint64_t(p.n), kLocal);
   const std::string name = std::string(act_name(a)) + (backward ? "_backward" : "_forward") + (v4 ? "_vec4" : "");
-  rec.dispatch(pipeline(ctx, "pointwise", name, {BindingKind::Storage, BindingKind::Storage, BindingKind::Storage},
+  rec.dispatch(pipeline(ctx, "pointwise", name,
+                        {BindingKind::Storage, BindingKind::Storage, BindingKind::Storage, BindingKind::Texel, BindingKind::Texel},
                         {kLocal, uint32_t(a), backward ? 1u : 0u, v4 ? 1u : 0u}, sizeof p),
-               {ga.arg, gg.arg, go.arg}, p, grid.x, grid.y);
+               {ga.arg, gg.arg, go.arg, ta.arg, tg.arg}, p, grid.x, grid.y);
 }
 
 }  // namespace

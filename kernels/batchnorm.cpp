@@ -84,23 +84,25 @@ void BatchNorm::apply(Recorder& rec, bool backward, const Tensor& x, const Tenso
   AlignedArg ax = aligned_arg(x, Access::Read), as = aligned_arg(stats_, Access::Read), ag = aligned_arg(g, Access::Read);
   AlignedArg ao = aligned_arg(out, Access::Write);
   const int64_t spatial = shape_numel(shape_) / (shape_[0] * channels());
-  const bool v4 = vec4_fits(spatial, {ax, ag, ao});
+  AlignedArg tx = texel_arg(x), tg = texel_arg(g);
+  const bool v4 = vec4_fits(spatial, {tx, tg, ao});
   const int32_t w = v4 ? 4 : 1;
   struct {
+    FastDivisor div_spatial, div_channels;  // first: uvec2s are 8-byte aligned in the shader's block
     int32_t total, channels;
     float param, n;
     int32_t x_off, st_off, g_off, o_off;
-    FastDivisor div_spatial, div_channels;
-  } p{int32_t(x.numel() / w), int32_t(channels()), act_param_, float(shape_numel(shape_) / channels()), int32_t(ax.offset) / w,
-      int32_t(as.offset), int32_t(ag.offset) / w, int32_t(ao.offset) / w, fast_divisor(uint32_t(spatial / w)),
-      fast_divisor(uint32_t(channels()))};
+  } p{fast_divisor(uint32_t(spatial / w)), fast_divisor(uint32_t(channels())), int32_t(x.numel() / w), int32_t(channels()), act_param_,
+      float(shape_numel(shape_) / channels()), int32_t(v4 ? tx.offset : ax.offset) / w, int32_t(as.offset), int32_t(v4 ? tg.offset : ag.offset) / w,
+      int32_t(ao.offset) / w};
   constexpr uint32_t kLocal = 256;
   auto grid = grid_1d(ctx, uint64_t(p.total), kLocal);
   const std::string name = std::string("batchnorm_") + (backward ? (trained_ ? "backward_train" : "backward_eval")
                                                                  : std::string(act_name(act_)) + "_forward") + (v4 ? "_vec4" : "");
-  rec.dispatch(pipeline(ctx, "batchnorm_apply", name, std::vector<BindingKind>(4, BindingKind::Storage),
+  rec.dispatch(pipeline(ctx, "batchnorm_apply", name,
+                        {BindingKind::Storage, BindingKind::Storage, BindingKind::Storage, BindingKind::Storage, BindingKind::Texel, BindingKind::Texel},
                         {kLocal, backward ? 0u : uint32_t(act_), backward ? 1u : 0u, trained_ ? 1u : 0u, v4 ? 1u : 0u}, sizeof p),
-               {ax.arg, as.arg, ag.arg, ao.arg}, p, grid.x, grid.y);
+               {ax.arg, as.arg, ag.arg, ao.arg, tx.arg, tg.arg}, p, grid.x, grid.y);
 }
 
 }  // namespace nvs::kernels

@@ -69,7 +69,7 @@ struct RegridPush {  // shaders/regrid.comp
   int32_t len, cs, channels, batch;
   int32_t s[3], g[3], pad[3], extent[3];
   int32_t src_off, dst_off;
-  int32_t samples, unused;
+  int32_t samples, src_texel_off;
   FastDivisor div_cs, div_gx, div_gy, div_gz, div_batch;
 };
 struct ConvPush {  // shaders/gemm_push.glsl with IMPLICIT
@@ -336,6 +336,7 @@ void Conv::Impl::finish(Pass& pass, Layout& b_layout) {
 
 void Conv::Impl::regrid(Recorder& rec, const Layout& l, const Tensor& src, const Tensor& dst) const {
   AlignedArg s = aligned_arg(src, Access::Read), d = aligned_arg(dst, Access::Write);
+  AlignedArg st = texel_arg(src, BindingKind::TexelScalar);
   RegridPush p{};
   // Interleaved, the shader counts grid points of four samples: a channel holds cs / 4.
   const int64_t cs = l.interleave ? l.cs / 4 : l.cs;
@@ -345,13 +346,13 @@ void Conv::Impl::regrid(Recorder& rec, const Layout& l, const Tensor& src, const
     p.s[a] = int32_t(l.s[a]), p.g[a] = int32_t(l.g[a]), p.pad[a] = int32_t(l.pad[a]), p.extent[a] = int32_t(l.extent[a]);
   p.div_cs = fast_divisor(uint32_t(cs)), p.div_gx = fast_divisor(uint32_t(l.g[2]));
   p.div_gy = fast_divisor(uint32_t(l.g[1])), p.div_gz = fast_divisor(uint32_t(l.g[0])), p.div_batch = fast_divisor(uint32_t(p.batch));
-  p.src_off = int32_t(s.offset), p.dst_off = int32_t(d.offset);
+  p.src_off = int32_t(s.offset), p.dst_off = int32_t(d.offset), p.src_texel_off = int32_t(st.offset);
   constexpr uint32_t kLocal = 256;
   auto grid = grid_1d(ctx, uint64_t(l.interleave ? l.len / 4 : l.len + (l.shift4 ? 3 : 0)), kLocal);
-  const char* name = l.shift4 ? "regrid_shift4" : l.interleave ? "regrid_interleave" : "regrid";
-  rec.dispatch(pipeline(ctx, "regrid", name, {BindingKind::Storage, BindingKind::Storage},
-                        {kLocal, l.shift4 ? 1u : 0u, l.interleave ? 1u : 0u}, sizeof p),
-               {s.arg, d.arg}, p, grid.x, grid.y);
+  const std::string name = std::string(l.shift4 ? "regrid_shift4" : l.interleave ? "regrid_interleave" : "regrid") + (st.whole ? "" : "_storage");
+  rec.dispatch(pipeline(ctx, "regrid", name, {BindingKind::Storage, BindingKind::Storage, BindingKind::TexelScalar},
+                        {kLocal, l.shift4 ? 1u : 0u, l.interleave ? 1u : 0u, st.whole ? 1u : 0u}, sizeof p),
+               {s.arg, d.arg, st.arg}, p, grid.x, grid.y);
 }
 
 // C (+)= A B of one pass, A gathered from w into scratch_w, or w itself when that is A and
@@ -367,13 +368,14 @@ void Conv::Impl::run(Recorder& rec, const Pass& pass, const Tensor& w, const Ten
   if (from_w && !direct) copy(rec, w.reshape({w.numel()}), a);
   if (!from_w) {
     AlignedArg s = aligned_arg(w, Access::Read), d = aligned_arg(a, Access::Write);
-    AlignedArg ix = aligned_arg(pass.a_index_t, Access::Read);
+    AlignedArg ix = aligned_arg(pass.a_index_t, Access::Read), st = texel_arg(w, BindingKind::TexelScalar);
     struct {
-      int32_t n, src_off, index_off, dst_off;
-    } p{int32_t(a.numel()), int32_t(s.offset), int32_t(ix.offset), int32_t(d.offset)};
+      int32_t n, src_off, index_off, dst_off, src_texel_off;
+    } p{int32_t(a.numel()), int32_t(s.offset), int32_t(ix.offset), int32_t(d.offset), int32_t(st.offset)};
     auto grid = grid_1d(ctx, uint64_t(a.numel()), 256);
-    rec.dispatch(pipeline(ctx, "gather", "gather", {BindingKind::Storage, BindingKind::Storage, BindingKind::Storage}, {256}, sizeof p),
-                 {s.arg, ix.arg, d.arg}, p, grid.x, grid.y);
+    rec.dispatch(pipeline(ctx, "gather", st.whole ? "gather" : "gather_storage",
+                          {BindingKind::Storage, BindingKind::Storage, BindingKind::Storage, BindingKind::TexelScalar}, {256, st.whole ? 1u : 0u}, sizeof p),
+                 {s.arg, ix.arg, d.arg, st.arg}, p, grid.x, grid.y);
   }
   AlignedArg ga = aligned_arg(a, Access::Read, ab), gb = aligned_arg(b_operand, Access::Read, ab);
   const bool split = pass.split > 1;

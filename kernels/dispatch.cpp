@@ -23,7 +23,7 @@ Grid grid_1d(Context& ctx, uint64_t invocations, uint32_t local) {
 
 AlignedArg aligned_arg(const Tensor& t, Access access, BindingKind kind) {
   const DeviceProfile& prof = t.context().profile();
-  const uint64_t align = kind == BindingKind::Texel ? prof.min_texel_offset_alignment : prof.min_storage_offset_alignment;
+  const uint64_t align = is_texel(kind) ? prof.min_texel_offset_alignment : prof.min_storage_offset_alignment;
   BufferRange r = t.range();
   const uint64_t start = r.offset / align * align;
   // To the end of the tensor, whole 16-byte texels, never past the buffer.
@@ -32,14 +32,21 @@ AlignedArg aligned_arg(const Tensor& t, Access access, BindingKind kind) {
   // buffer view aliases bits 8-15 of the view's size in bytes (Mesa's pipe_sampler_view
   // union): keep that byte non-zero, so every view size gives the same variant. The texels
   // added are only bounds; every buffer has kBufferSpareBytes past its data (memory.hpp).
-  if (kind == BindingKind::Texel && ((end - start) >> 8 & 0xff) == 0) end += 256;
+  if (is_texel(kind) && ((end - start) >> 8 & 0xff) == 0) end += 256;
   return {{{r.buffer, start, end - start}, access}, uint32_t((r.offset - start) / 4)};
+}
+
+AlignedArg texel_arg(const Tensor& t, BindingKind kind) {
+  AlignedArg a = aligned_arg(t, Access::Read, kind);
+  const uint64_t limit = t.context().profile().max_texel_buffer_elements * texel_bytes(kind);
+  if (a.arg.range.size > limit) a.arg.range.size = limit, a.whole = false;
+  return a;
 }
 
 bool vec4_fits(int64_t n, std::initializer_list<AlignedArg> args) {
   if (n % 4 != 0) return false;
   for (const AlignedArg& a : args)
-    if (a.offset % 4 != 0) return false;
+    if (a.offset % 4 != 0 || !a.whole) return false;
   return true;
 }
 

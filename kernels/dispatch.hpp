@@ -27,13 +27,21 @@ Grid grid_1d(Context& ctx, uint64_t invocations, uint32_t local);
 // views at any offset then bind without copies.
 struct AlignedArg {
   Arg arg;
-  uint32_t offset;  // elements from the binding's start to the tensor's first element
+  uint32_t offset;     // elements from the binding's start to the tensor's first element
+  bool whole = true;   // the binding covers the whole tensor (texel_arg() may cut it)
 };
 AlignedArg aligned_arg(const Tensor& t, Access access, BindingKind kind = BindingKind::Storage);
+// The texel view through which a kernel reads `t` (llvmpipe fetches texels for all lanes at
+// once but loads storage buffers lane by lane, even as vec4s: texel reads were 2-3x faster in
+// the bandwidth-bound passes): RGBA32F for a VEC4 path, bound beside the storage binding its
+// scalar path reads, or R32F (TexelScalar) for reads at any index. A view longer than
+// maxTexelBufferElements is cut to it and not `whole`: vec4_fits() then refuses it, and a
+// kernel reading R32F texels takes its storage path.
+AlignedArg texel_arg(const Tensor& t, BindingKind kind = BindingKind::Texel);
 // Whether a kernel's VEC4 variant applies: `n` elements per row (or in all) and every binding's
-// element offset multiples of 4, so vec4 views of the same buffers cover them exactly.
-// (llvmpipe loads and stores storage buffers lane by lane: a vec4 per lane moves four times
-// the data per access.)
+// element offset multiples of 4, so vec4 views of the same buffers cover them exactly, and
+// every binding whole. (llvmpipe loads and stores storage buffers lane by lane: a vec4 per lane
+// moves four times the data per access.)
 bool vec4_fits(int64_t n, std::initializer_list<AlignedArg> args);
 // The constants of fast_div() in shaders/common.glsl for dividing numbers below 2^31 by d >= 1.
 struct FastDivisor {

@@ -3,33 +3,53 @@
 #include <algorithm>
 
 #include "dispatch.hpp"
-#include "elementwise.hpp"
 
 namespace nvs::kernels {
 
 namespace {
 
 struct BcePush {
-  FastDivisor div_N, div_K;  // first: a uvec2 is 8-byte aligned in the shader's block
-  int32_t B, K, N;
-  float eps;
-  int32_t v_off, p_off, t_off, dr_off, o_off;
+  int32_t B, N, chunk, chunks;
+  float eps, inv_count;
+  int32_t v_off, p_off, t_off, dv_off, part_off, loss_off, dp_off;
 };
 
-// One mode of weighted_bce.comp.
-void bce_pass(Recorder& rec, int mode, bool weighted, const BcePush& base, const Tensor& V, const Tensor& p, const Tensor& t,
-              const Tensor& dr, const Tensor& out, uint32_t groups_x, uint32_t groups_y) {
+constexpr uint32_t kLocal = 64;
+constexpr int64_t kChunk = kLocal * 8;  // voxels (or vec4s) per workgroup: 8 per lane
+
+// Chunks of kChunk per sample of `n` voxels, in vec4s when `v4`.
+int64_t bce_chunks(int64_t n, bool v4) { return (n / (v4 ? 4 : 1) + kChunk - 1) / kChunk; }
+
+// Both modes of weighted_bce.comp: the chunks' partial sums (and dV), then the loss and dp.
+// An undefined dV or dp is not computed (p is not read without `weighted`).
+void bce_passes(Recorder& rec, bool weighted, int64_t B, int64_t K, int64_t N, float eps, const Tensor& V, const Tensor& p,
+                const Tensor& t, const Tensor& part, const Tensor& loss, const Tensor& dV, const Tensor& dp) {
   Context& ctx = rec.context();
-  AlignedArg gv = aligned_arg(V, Access::Read), gp = aligned_arg(p, Access::Read), gt = aligned_arg(t, Access::Read);
-  AlignedArg gd = aligned_arg(dr, mode == 0 ? Access::Write : Access::Read), go = aligned_arg(out, Access::Write);
-  BcePush push = base;
-  push.v_off = int32_t(gv.offset), push.p_off = int32_t(gp.offset), push.t_off = int32_t(gt.offset);
-  push.dr_off = int32_t(gd.offset), push.o_off = int32_t(go.offset);
-  constexpr uint32_t kLocal = 256;
-  static const char* names[2][3] = {{"bce", "", ""}, {"weighted_bce_loss", "weighted_bce_dv", "weighted_bce_dp"}};
-  auto& pl = pipeline(ctx, "weighted_bce", names[weighted][mode], std::vector<BindingKind>(5, BindingKind::Storage),
-                      {kLocal, uint32_t(mode), weighted ? 1u : 0u}, sizeof push);
-  rec.dispatch(pl, {gv.arg, gp.arg, gt.arg, gd.arg, go.arg}, push, groups_x, groups_y);
+  const bool want_dv = dV.defined(), want_dp = weighted && dp.defined();
+  AlignedArg gv = aligned_arg(V, Access::Read), gp = aligned_arg(weighted ? p : V, Access::Read), gt = aligned_arg(t, Access::Read);
+  AlignedArg gd = aligned_arg(want_dv ? dV : part, want_dv ? Access::Write : Access::Read);
+  AlignedArg gpart = aligned_arg(part, Access::ReadWrite), gl = aligned_arg(loss, Access::Write);
+  AlignedArg gdp = aligned_arg(want_dp ? dp : loss, Access::Write);
+  AlignedArg tv = texel_arg(V), tt = texel_arg(t);
+  // N a multiple of 4: every sample starts on a vec4 too.
+  const bool v4 = vec4_fits(N, {tv, tt}) && (!want_dv || gd.offset % 4 == 0);
+  const int32_t w = v4 ? 4 : 1;
+  if (v4) gv.offset = tv.offset, gt.offset = tt.offset;  // the VEC4 path reads the texel views
+  const int64_t chunks = bce_chunks(N, v4);
+  BcePush push{int32_t(B), int32_t(N / w), int32_t(kChunk), int32_t(chunks), eps, float(1.0 / double(B * N)),
+               int32_t(gv.offset / w), int32_t(gp.offset), int32_t(gt.offset / w), int32_t(gd.offset / w), int32_t(gpart.offset), int32_t(gl.offset), int32_t(gdp.offset)};
+  const std::string name = std::string(weighted ? "weighted_bce_k" + std::to_string(K) : "bce") + (want_dv ? "_dv" : "") +
+                           (want_dp ? "_dp" : "") + (v4 ? "_vec4" : "");
+  std::vector<BindingKind> kinds(7, BindingKind::Storage);
+  kinds.insert(kinds.end(), 2, BindingKind::Texel);
+  const std::vector<Arg> args{gv.arg, gp.arg, gt.arg, gd.arg, gpart.arg, gl.arg, gdp.arg, tv.arg, tt.arg};
+  auto spec = [&](uint32_t mode) {
+    return std::vector<uint32_t>{kLocal, mode, weighted ? 1u : 0u, uint32_t(K), want_dv ? 1u : 0u, want_dp ? 1u : 0u, v4 ? 1u : 0u};
+  };
+  rec.dispatch(pipeline(ctx, "weighted_bce", name + "_chunks", kinds, spec(0), sizeof push), args, &push, sizeof push,
+               uint32_t(chunks), uint32_t(B));
+  rec.dispatch(pipeline(ctx, "weighted_bce", name + "_finish", kinds, spec(1), sizeof push), args, &push, sizeof push,
+               uint32_t((B * K + 1 + kLocal - 1) / kLocal), 1);
 }
 
 void need(const char* op, const char* what, const Tensor& t, const Shape& want) {
@@ -45,10 +65,8 @@ WeightedBce::WeightedBce(Context& ctx, int64_t batch, int64_t views, int64_t vox
   if (batch < 1 || views < 1 || voxels < 1)
     fail("weighted_bce", "zero-sized problem: " + std::to_string(batch) + " x " + std::to_string(views) + " x " + std::to_string(voxels));
   if (!(eps > 0 && eps < 0.5f)) fail("weighted_bce", "eps must be in (0, 0.5)");
-  dr_ = Tensor::empty(ctx, {B_ * N_});
-  terms_ = Tensor::empty(ctx, {B_ * N_});
-  const int64_t s = sum_scratch_size(B_ * N_);
-  if (s > 0) scratch_ = Tensor::empty(ctx, {s});
+  // Sized for the scalar path, which has the most chunks.
+  part_ = Tensor::empty(ctx, {B_ * bce_chunks(N_, false) * (1 + K_)});
 }
 
 void WeightedBce::forward_backward(Recorder& rec, const Tensor& V, const Tensor& p, const Tensor& t, const Tensor& loss,
@@ -60,16 +78,7 @@ void WeightedBce::forward_backward(Recorder& rec, const Tensor& V, const Tensor&
   need(op, "loss", loss, {1});
   if (dV.defined()) need(op, "dV", dV, {B_, K_, N_});
   if (dp.defined()) need(op, "dp", dp, {B_, K_});
-  Context& ctx = rec.context();
-  const BcePush base{fast_divisor(uint32_t(N_)), fast_divisor(uint32_t(K_)), int32_t(B_), int32_t(K_), int32_t(N_), eps_, 0, 0, 0, 0, 0};
-  auto g0 = grid_1d(ctx, uint64_t(B_ * N_), 256);
-  bce_pass(rec, 0, true, base, V, p, t, dr_, terms_, g0.x, g0.y);
-  sum(rec, terms_, loss, scratch_);
-  if (dV.defined()) {
-    auto g1 = grid_1d(ctx, uint64_t(B_ * K_ * N_), 256);
-    bce_pass(rec, 1, true, base, V, p, t, dr_, dV, g1.x, g1.y);
-  }
-  if (dp.defined()) bce_pass(rec, 2, true, base, V, p, t, dr_, dp, uint32_t(B_ * K_), 1);
+  bce_passes(rec, true, B_, K_, N_, eps_, V, p, t, part_, loss, dV, dp);
 }
 
 void bce(Recorder& rec, const Tensor& r, const Tensor& t, const Tensor& loss, const Tensor& dr, float eps) {
@@ -77,14 +86,9 @@ void bce(Recorder& rec, const Tensor& r, const Tensor& t, const Tensor& loss, co
   need("bce", "t", t, r.shape());
   need("bce", "loss", loss, {1});
   if (dr.defined()) need("bce", "dr", dr, r.shape());
-  Context& ctx = rec.context();
   const int64_t n = r.numel();
-  Tensor terms = Tensor::empty(ctx, {n});
-  Tensor grad = dr.defined() ? dr : Tensor::empty(ctx, {n});
-  const BcePush base{fast_divisor(uint32_t(n)), fast_divisor(1), 1, 1, int32_t(n), eps, 0, 0, 0, 0, 0};
-  auto g0 = grid_1d(ctx, uint64_t(n), 256);
-  bce_pass(rec, 0, false, base, r, r, t, grad, terms, g0.x, g0.y);
-  sum(rec, terms, loss);
+  Tensor part = Tensor::empty(rec.context(), {bce_chunks(n, false) * 2});
+  bce_passes(rec, false, 1, 1, n, eps, r, r, t, part, loss, dr, Tensor());
 }
 
 void iou_counts(Recorder& rec, const Tensor& pred, const Tensor& target, const std::vector<float>& thresholds, const Tensor& counts) {
@@ -95,17 +99,20 @@ void iou_counts(Recorder& rec, const Tensor& pred, const Tensor& target, const s
   need("iou", "counts", counts, {B, 2, T});
   Context& ctx = rec.context();
   AlignedArg gp = aligned_arg(pred, Access::Read), gt = aligned_arg(target, Access::Read), gc = aligned_arg(counts, Access::Write);
-  const bool v4 = vec4_fits(N, {gp, gt});  // N a multiple of 4: every sample starts on a vec4 too
+  AlignedArg tp = texel_arg(pred), tt = texel_arg(target);
+  const bool v4 = vec4_fits(N, {tp, tt});  // N a multiple of 4: every sample starts on a vec4 too
   const int32_t w = v4 ? 4 : 1;
+  if (v4) gp.offset = tp.offset, gt.offset = tt.offset;  // the VEC4 path reads the texel views
   struct {
     int32_t N, pred_off, target_off, counts_off;
     float th[8];
   } p{int32_t(N) / w, int32_t(gp.offset) / w, int32_t(gt.offset) / w, int32_t(gc.offset), {}};
   std::copy(thresholds.begin(), thresholds.end(), p.th);
   constexpr uint32_t kLocal = 64;
-  rec.dispatch(pipeline(ctx, "iou", "iou_t" + std::to_string(T) + (v4 ? "_vec4" : ""), {BindingKind::Storage, BindingKind::Storage, BindingKind::Storage},
+  rec.dispatch(pipeline(ctx, "iou", "iou_t" + std::to_string(T) + (v4 ? "_vec4" : ""),
+                        {BindingKind::Storage, BindingKind::Storage, BindingKind::Storage, BindingKind::Texel, BindingKind::Texel},
                         {kLocal, uint32_t(T), v4 ? 1u : 0u}, sizeof p),
-               {gp.arg, gt.arg, gc.arg}, p, uint32_t(B));
+               {gp.arg, gt.arg, gc.arg, tp.arg, tt.arg}, p, uint32_t(B));
 }
 
 }  // namespace nvs::kernels

@@ -20,7 +20,7 @@ class WeightedBce {
  private:
   int64_t B_, K_, N_;
   float eps_;
-  Tensor dr_, terms_, scratch_;
+  Tensor part_;  // the chunks' partial sums
 };
 
 // Plain mean BCE(r, t) over all elements, r clamped to [eps, 1 - eps]; dr when defined.

@@ -31,25 +31,36 @@ void MaxPool::record(Recorder& rec, bool backward, const Tensor& src, const Tens
   Context& ctx = rec.context();
   AlignedArg s = aligned_arg(src, Access::Read), d = aligned_arg(dst, Access::Write);
   AlignedArg a = aligned_arg(argmax_, backward ? Access::Read : Access::Write);
+  AlignedArg st = texel_arg(src, BindingKind::TexelScalar);
+  const std::array<int64_t, 3>& dd0 = backward ? id_ : od_;
+  // The backward scatters where windows do not overlap (after a zero fill: 2x faster than
+  // gathering there), else gathers. Forward and gathers take four neighbouring dst positions
+  // per invocation where dst rows are whole vec4s (one index decomposition, vec4 stores).
   const bool scatter = backward && s_[0] >= k_[0] && s_[1] >= k_[1] && s_[2] >= k_[2];
+  const bool x4 = !scatter && dd0[2] % 4 == 0 && d.offset % 4 == 0 && (backward || a.offset % 4 == 0);
   if (scatter) fill(rec, dst, 0.0f);
   // The plane, slice and row sizes of what the invocations run over divide the flat index.
-  const std::array<int64_t, 3>& dd = backward && !scatter ? id_ : od_;
+  const std::array<int64_t, 3>& dd = scatter ? od_ : dd0;
+  const int64_t w = x4 ? 4 : 1;
   struct {
-    int32_t total, id, ih, iw, od, oh, ow, src_off, arg_off, dst_off;
-    FastDivisor div_plane, div_slice, div_row;
-  } p{int32_t(shape_numel(backward && !scatter ? in_ : out_)), int32_t(id_[0]), int32_t(id_[1]), int32_t(id_[2]), int32_t(od_[0]), int32_t(od_[1]),
-      int32_t(od_[2]), int32_t(s.offset), int32_t(a.offset), int32_t(d.offset),
-      fast_divisor(uint32_t(dd[0] * dd[1] * dd[2])), fast_divisor(uint32_t(dd[1] * dd[2])), fast_divisor(uint32_t(dd[2]))};
+    FastDivisor div_plane, div_slice, div_row;  // first: uvec2s are 8-byte aligned in the shader's block
+    int32_t total, id, ih, iw, od, oh, ow, src_off, arg_off, dst_off, src_texel_off;
+  } p{fast_divisor(uint32_t(dd[0] * dd[1] * dd[2] / w)), fast_divisor(uint32_t(dd[1] * dd[2] / w)), fast_divisor(uint32_t(dd[2] / w)),
+      int32_t(shape_numel(backward && !scatter ? in_ : out_) / w), int32_t(id_[0]), int32_t(id_[1]), int32_t(id_[2]), int32_t(od_[0]),
+      int32_t(od_[1]), int32_t(od_[2]), int32_t(s.offset), int32_t(backward ? a.offset : a.offset / w), int32_t(d.offset / w),
+      int32_t(st.offset)};
   constexpr uint32_t kLocal = 256;
   auto grid = grid_1d(ctx, uint64_t(p.total), kLocal);
   std::vector<uint32_t> spec{kLocal, backward ? 1u : 0u};
   for (const auto* v : {&k_, &s_, &p_})
     for (int64_t e : *v) spec.push_back(uint32_t(e));
   spec.push_back(scatter ? 1u : 0u);
-  rec.dispatch(pipeline(ctx, "maxpool", backward ? "maxpool_backward" : "maxpool_forward",
-                        {BindingKind::Storage, BindingKind::Storage, BindingKind::Storage}, spec, sizeof p),
-               {s.arg, a.arg, d.arg}, p, grid.x, grid.y);
+  spec.push_back(x4 ? 1u : 0u);
+  spec.push_back(st.whole ? 1u : 0u);
+  const std::string name = std::string(backward ? "maxpool_backward" : "maxpool_forward") + (x4 ? "_x4" : "") + (st.whole ? "" : "_storage");
+  rec.dispatch(pipeline(ctx, "maxpool", name,
+                        {BindingKind::Storage, BindingKind::Storage, BindingKind::Storage, BindingKind::TexelScalar}, spec, sizeof p),
+               {s.arg, a.arg, d.arg, st.arg}, p, grid.x, grid.y);
 }
 
 static void check(const char* pass, const char* what, const Tensor& t, const Shape& want) {

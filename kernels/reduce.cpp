@@ -9,7 +9,7 @@ namespace {
 struct ChannelPush {
   int32_t batch, channels, spatial;
   float scale, beta;
-  int32_t a_off, b_off, mean_off, s0_off, s1_off;
+  int32_t a_off, b_off, mean_off, s0_off, s1_off, a4_off, b4_off;
 };
 
 // x is N x C x S (any trailing shape flattened into S); mode as in channel_reduce.comp.
@@ -33,17 +33,16 @@ void channel_reduce(Recorder& rec, const char* op, int mode, const Tensor& x, co
   const Access out_access = beta == 0.0f ? Access::Write : Access::ReadWrite;
   AlignedArg g0 = aligned_arg(s0, out_access);
   AlignedArg g1 = s1 ? aligned_arg(*s1, out_access) : aligned_arg(s0, out_access);
+  AlignedArg ta = texel_arg(x), tb = dy ? texel_arg(*dy) : ta;
   ChannelPush p{int32_t(n), int32_t(c), int32_t(s), scale, beta, int32_t(ga.offset), int32_t(gb.offset), int32_t(gm.offset),
-                int32_t(g0.offset), int32_t(g1.offset)};
+                int32_t(g0.offset), int32_t(g1.offset), int32_t(ta.offset), int32_t(tb.offset)};
   constexpr uint32_t kLocal = 64;
-  const bool v4 = vec4_fits(s, {ga, gb});
+  const bool v4 = vec4_fits(s, {ta, tb});
   auto& pl = pipeline(ctx, "channel_reduce", std::string("channel_reduce") + char('0' + mode) + (v4 ? "_vec4" : ""),
-                      {BindingKind::Storage, BindingKind::Storage, BindingKind::Storage, BindingKind::Storage, BindingKind::Storage},
+                      {BindingKind::Storage, BindingKind::Storage, BindingKind::Storage, BindingKind::Storage, BindingKind::Storage,
+                       BindingKind::Texel, BindingKind::Texel},
                       {kLocal, uint32_t(mode), v4 ? 1u : 0u}, sizeof p);
-  if (s1)
-    rec.dispatch(pl, {ga.arg, gb.arg, gm.arg, g0.arg, g1.arg}, p, uint32_t(c));
-  else
-    rec.dispatch(pl, {ga.arg, gb.arg, gm.arg, g0.arg, g0.arg}, p, uint32_t(c));
+  rec.dispatch(pl, {ga.arg, gb.arg, gm.arg, g0.arg, s1 ? g1.arg : g0.arg, ta.arg, tb.arg}, p, uint32_t(c));
 }
 
 }  // namespace

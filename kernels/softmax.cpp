@@ -18,15 +18,22 @@ static void softmax(Recorder& rec, bool backward, const Tensor& a, const Tensor*
   Context& ctx = rec.context();
   AlignedArg ga = aligned_arg(a, Access::Read), go = aligned_arg(out, Access::Write);
   AlignedArg gg = g ? aligned_arg(*g, Access::Read) : ga;
+  AlignedArg ta = texel_arg(a), tg = g ? texel_arg(*g) : ta;
+  const bool v4 = vec4_fits(inner, {ta, tg, go});  // every line starts on a vec4 too
+  const int32_t w = v4 ? 4 : 1;
+  if (v4) ga.offset = ta.offset, gg.offset = tg.offset;  // the VEC4 path reads the texel views
   struct {
     FastDivisor div_inner;
     int32_t outer, axis, inner, a_off, g_off, o_off;
-  } p{fast_divisor(uint32_t(inner)), int32_t(outer), int32_t(a.size(axis)), int32_t(inner), int32_t(ga.offset), int32_t(gg.offset), int32_t(go.offset)};
+  } p{fast_divisor(uint32_t(inner / w)), int32_t(outer), int32_t(a.size(axis)), int32_t(inner / w),
+      int32_t(ga.offset / w), int32_t(gg.offset / w), int32_t(go.offset / w)};
   constexpr uint32_t kLocal = 64;
-  auto grid = grid_1d(ctx, uint64_t(outer * inner), kLocal);
-  rec.dispatch(pipeline(ctx, "softmax", backward ? "softmax_backward" : "softmax_forward",
-                        {BindingKind::Storage, BindingKind::Storage, BindingKind::Storage}, {kLocal, backward ? 1u : 0u}, sizeof p),
-               {ga.arg, gg.arg, go.arg}, p, grid.x, grid.y);
+  auto grid = grid_1d(ctx, uint64_t(outer * inner / w), kLocal);
+  const std::string name = std::string(backward ? "softmax_backward" : "softmax_forward") + (v4 ? "_vec4" : "");
+  rec.dispatch(pipeline(ctx, "softmax", name,
+                        {BindingKind::Storage, BindingKind::Storage, BindingKind::Storage, BindingKind::Texel, BindingKind::Texel},
+                        {kLocal, backward ? 1u : 0u, v4 ? 1u : 0u}, sizeof p),
+               {ga.arg, gg.arg, go.arg, ta.arg, tg.arg}, p, grid.x, grid.y);
 }
 
 void softmax_forward(Recorder& rec, const Tensor& x, const Tensor& y, int axis) { softmax(rec, false, x, nullptr, y, axis); }

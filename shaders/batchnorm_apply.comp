@@ -11,21 +11,21 @@ layout(local_size_x_id = 0) in;
 layout(constant_id = 1) const int ACT = 0;
 layout(constant_id = 2) const bool BACKWARD = false;
 layout(constant_id = 3) const bool TRAIN = true;
-// VEC4: four elements per invocation through vec4 views (when kernels::vec4_fits() for the
-// spatial size).
+// VEC4: four elements per invocation, x and g read through RGBA32F texel views and out written
+// through a vec4 view (when kernels::vec4_fits() for the spatial size).
 layout(constant_id = 4) const bool VEC4 = false;
 layout(binding = 0) readonly buffer X { float x[]; };
 layout(binding = 1) readonly buffer Stats { float st[]; };
 layout(binding = 2) readonly buffer G { float g_in[]; };  // backward
 layout(binding = 3) writeonly buffer Out { float o[]; };
-layout(binding = 0) readonly buffer X4 { vec4 x4[]; };
-layout(binding = 2) readonly buffer G4 { vec4 g4[]; };
 layout(binding = 3) writeonly buffer Out4 { vec4 o4[]; };
+layout(binding = 4) uniform samplerBuffer x4;
+layout(binding = 5) uniform samplerBuffer g4;
 layout(push_constant) uniform Push {
+  uvec2 div_spatial, div_channels;  // fast_div() by the spatial size (in vec4s when VEC4), by C
   int total, channels;  // total in vec4s when VEC4
   float param, n;
-  int x_off, st_off, g_off, o_off;  // x, g and o in vec4s when VEC4
-  uvec2 div_spatial, div_channels;  // fast_div() by the spatial size (in vec4s when VEC4), by C
+  int x_off, st_off, g_off, o_off;  // x, g and o in vec4s when VEC4 (x and g then in their texel views)
 } p;
 
 void main() {
@@ -34,13 +34,13 @@ void main() {
   const int C = p.channels;
   const uint nc = fast_div(uint(i), p.div_spatial);
   const int c = int(nc - fast_div(nc, p.div_channels) * uint(C)), s = p.st_off + c;
-  const vec4 xv = VEC4 ? x4[p.x_off + i] : vec4(x[p.x_off + i]);
+  const vec4 xv = VEC4 ? texelFetch(x4, p.x_off + i) : vec4(x[p.x_off + i]);
   vec4 r;
   if (!BACKWARD) {
     const vec4 lin = fma(xv, vec4(st[s + 3 * C]), vec4(st[s + 4 * C]));
     [[unroll]] for (int j = 0; j < 4; ++j) r[j] = act(ACT, lin[j], p.param);
   } else {
-    vec4 g = VEC4 ? g4[p.g_off + i] : vec4(g_in[p.g_off + i]);
+    vec4 g = VEC4 ? texelFetch(g4, p.g_off + i) : vec4(g_in[p.g_off + i]);
     if (TRAIN) {
       const float invstd = st[s + 2 * C];
       g -= (st[s + 5 * C] + (xv - st[s]) * invstd * invstd * st[s + 6 * C]) / p.n;

@@ -11,19 +11,20 @@
 #include "common.glsl"
 layout(local_size_x_id = 0) in;
 layout(constant_id = 1) const int MODE = 0;
-// VEC4: a and b read through vec4 views (when kernels::vec4_fits() for the spatial size).
+// VEC4: a and b read through RGBA32F texel views (when kernels::vec4_fits() for the spatial
+// size); a4_off and b4_off are their offsets there, in floats.
 layout(constant_id = 2) const bool VEC4 = false;
 layout(binding = 0) readonly buffer A { float a[]; };
 layout(binding = 1) readonly buffer B { float b[]; };
-layout(binding = 0) readonly buffer A4 { vec4 a4[]; };
-layout(binding = 1) readonly buffer B4 { vec4 b4[]; };
+layout(binding = 5) uniform samplerBuffer a4;
+layout(binding = 6) uniform samplerBuffer b4;
 layout(binding = 2) readonly buffer Mean { float mean[]; };
 layout(binding = 3) buffer S0 { float s0[]; };
 layout(binding = 4) buffer S1 { float s1[]; };
 layout(push_constant) uniform Push {
   int batch, channels, spatial;
   float scale, beta;
-  int a_off, b_off, mean_off, s0_off, s1_off;
+  int a_off, b_off, mean_off, s0_off, s1_off, a4_off, b4_off;
 } p;
 const int L = int(gl_WorkGroupSize.x);
 shared vec2 partial[L];
@@ -36,14 +37,14 @@ void main() {
   for (int n = 0; n < p.batch; ++n) {
     const int base = (n * p.channels + c) * len;
     for (int s = lane; s < len; s += L) {
-      const vec4 av = VEC4 ? a4[(p.a_off >> 2) + base + s] : vec4(a[p.a_off + base + s], m, m, m);
+      const vec4 av = VEC4 ? texelFetch(a4, p.a4_off / 4 + base + s) : vec4(a[p.a_off + base + s], m, m, m);
       if (MODE == 0) acc0 += av;  // m = 0: the scalar path's padding lanes add nothing
       else if (MODE == 1) {
         acc0 += av - m;
         acc1 += (av - m) * (av - m);
       }
       else {
-        const vec4 bv = VEC4 ? b4[(p.b_off >> 2) + base + s] : vec4(b[p.b_off + base + s], 0, 0, 0);
+        const vec4 bv = VEC4 ? texelFetch(b4, p.b4_off / 4 + base + s) : vec4(b[p.b_off + base + s], 0, 0, 0);
         acc0 += bv;
         acc1 += bv * (av - m);
       }

@@ -4,13 +4,17 @@
 // (flipped, transposed or split by stride phase) from a table made once per layer shape.
 #include "common.glsl"
 layout(local_size_x_id = 0) in;
+// TEXEL: src read through an R32F texel view (llvmpipe fetches texels for all lanes at once;
+// storage loads go lane by lane), unless the view would exceed maxTexelBufferElements.
+layout(constant_id = 1) const bool TEXEL = false;
 layout(binding = 0) readonly buffer Src { float src[]; };
 layout(binding = 1) readonly buffer Index { int index[]; };
 layout(binding = 2) writeonly buffer Dst { float dst[]; };
-layout(push_constant) uniform Push { int n, src_off, index_off, dst_off; } p;
+layout(binding = 3) uniform samplerBuffer src_texels;
+layout(push_constant) uniform Push { int n, src_off, index_off, dst_off, src_texel_off; } p;
 void main() {
   const int i = int(flat_index());
   if (i >= p.n) return;
   const int j = index[p.index_off + i];
-  dst[p.dst_off + i] = j < 0 ? 0.0 : src[p.src_off + j];
+  dst[p.dst_off + i] = j < 0 ? 0.0 : TEXEL ? texelFetch(src_texels, p.src_texel_off + j).x : src[p.src_off + j];
 }

@@ -6,34 +6,40 @@
 // inter[b][j] and uni[b][j] are counts (exact in float up to 2^24 voxels).
 // T, the number of thresholds, is specialised so that the per-threshold counters stay in
 // registers (a runtime bound makes llvmpipe index them in memory); VEC4 reads four voxels per
-// lane through vec4 views of the same buffers (when kernels::vec4_fits()).
+// lane through RGBA32F texel views of the same buffers (when kernels::vec4_fits()).
 layout(local_size_x_id = 0) in;
 layout(constant_id = 1) const int T = 1;
 layout(constant_id = 2) const bool VEC4 = false;
 layout(binding = 0) readonly buffer Pred { float pred[]; };
 layout(binding = 1) readonly buffer Target { float target[]; };
-layout(binding = 0) readonly buffer Pred4 { vec4 pred4[]; };
-layout(binding = 1) readonly buffer Target4 { vec4 target4[]; };
 layout(binding = 2) writeonly buffer Counts { float counts[]; };  // B x 2 x T: intersections, unions
+layout(binding = 3) uniform samplerBuffer pred4;
+layout(binding = 4) uniform samplerBuffer target4;
 layout(push_constant) uniform Push { int N; int pred_off, target_off, counts_off; float th[8]; } p;  // N and the pred, target offsets in vec4s when VEC4
 const int L = int(gl_WorkGroupSize.x);
 shared uint partial[L][2 * T];
 
 void main() {
   const int b = int(gl_WorkGroupID.x), lane = int(gl_LocalInvocationID.x);
-  uint inter[T], uni[T];
-  [[unroll]] for (int j = 0; j < T; ++j) inter[j] = 0u, uni[j] = 0u;
+  // Counted per component, summed across them once at the end.
+  uvec4 inter[T], uni[T];
+  [[unroll]] for (int j = 0; j < T; ++j) inter[j] = uvec4(0), uni[j] = uvec4(0);
+  uvec4 counted = uvec4(1, 0, 0, 0);  // the scalar path loads one voxel into every component
+  if (VEC4) counted = uvec4(1);
   for (int n = lane; n < p.N; n += L) {
-    const vec4 pv = VEC4 ? pred4[p.pred_off + b * p.N + n] : vec4(pred[p.pred_off + b * p.N + n]);
-    const bvec4 occ = greaterThan(VEC4 ? target4[p.target_off + b * p.N + n] : vec4(target[p.target_off + b * p.N + n]), vec4(0.5));
+    const vec4 pv = VEC4 ? texelFetch(pred4, p.pred_off + b * p.N + n) : vec4(pred[p.pred_off + b * p.N + n]);
+    const bvec4 occ = greaterThan(VEC4 ? texelFetch(target4, p.target_off + b * p.N + n) : vec4(target[p.target_off + b * p.N + n]), vec4(0.5));
     [[unroll]] for (int j = 0; j < T; ++j) {
       const bvec4 on = greaterThanEqual(pv, vec4(p.th[j]));
-      const uvec4 i4 = uvec4(on) & uvec4(occ), u4 = uvec4(on) | uvec4(occ);
-      inter[j] += VEC4 ? i4.x + i4.y + i4.z + i4.w : i4.x;
-      uni[j] += VEC4 ? u4.x + u4.y + u4.z + u4.w : u4.x;
+      inter[j] += uvec4(on) & uvec4(occ);
+      uni[j] += uvec4(on) | uvec4(occ);
     }
   }
-  [[unroll]] for (int j = 0; j < T; ++j) partial[lane][j] = inter[j], partial[lane][T + j] = uni[j];
+  [[unroll]] for (int j = 0; j < T; ++j) {
+    const uvec4 i4 = inter[j] * counted, u4 = uni[j] * counted;
+    partial[lane][j] = i4.x + i4.y + i4.z + i4.w;
+    partial[lane][T + j] = u4.x + u4.y + u4.z + u4.w;
+  }
   barrier();
   for (int w = L / 2; w > 0; w /= 2) {
     if (lane < w)

@@ -22,69 +22,100 @@ layout(constant_id = 10) const int PW = 0;
 // Backward where windows do not overlap (stride >= kernel): dst was zeroed, and each output
 // puts its gradient at its argmax; otherwise each input gathers from its windows.
 layout(constant_id = 11) const bool SCATTER = false;
+// X4: each invocation takes four neighbouring positions along x of a dst row (that row's length
+// a multiple of 4, dst and argmax offsets too): one index decomposition and vec4 stores for four.
+layout(constant_id = 12) const bool X4 = false;
+// TEXEL: src read through an R32F texel view (llvmpipe fetches texels for all lanes at once;
+// storage loads go lane by lane), unless the view would exceed maxTexelBufferElements.
+layout(constant_id = 13) const bool TEXEL = false;
 layout(binding = 0) readonly buffer In { float src[]; };  // forward: x; backward: gy
+layout(binding = 3) uniform samplerBuffer src_texels;
 layout(binding = 1) buffer Arg { int argmax[]; };        // per output: index into the input plane
 layout(binding = 2) writeonly buffer Out { float dst[]; };  // forward: y; backward: gx
+layout(binding = 1) writeonly buffer Arg4 { ivec4 argmax4[]; };
+layout(binding = 2) writeonly buffer Out4 { vec4 dst4[]; };
 layout(push_constant) uniform Push {
-  int total;  // elements of dst
+  uvec2 div_plane, div_slice, div_row;  // by the dst plane, slice (h w) and row (w) sizes, in groups of 4 along x with X4
+  int total;  // invocations: dst elements, or groups of 4 with X4
   int id, ih, iw, od, oh, ow;
-  int src_off, arg_off, dst_off;
-  uvec2 div_plane, div_slice, div_row;  // by the dst plane, slice (h w) and row (w) sizes
+  int src_off, arg_off, dst_off;  // with X4 dst_off in vec4s, and the forward's arg_off
+  int src_texel_off;               // src's offset in its texel view
 } p;
+
+float src_at(int i) { return TEXEL ? texelFetch(src_texels, p.src_texel_off + i).x : src[p.src_off + i]; }
+const int W = X4 ? 4 : 1;
+
+// The window maximum of the output at (z, y, x) of the src plane starting at `base`: its value and
+// its index in the input plane (the first maximum in window order; a NaN wins, the last one
+// as in PyTorch's kernels).
+void window_max(int base, int z, int y, int x, out float best, out int best_at) {
+  best = -1.0 / 0.0;
+  best_at = -1;
+  for (int kz = 0; kz < KD; ++kz) {
+    const int iz = z * SD - PD + kz;
+    if (iz < 0 || iz >= p.id) continue;
+    for (int ky = 0; ky < KH; ++ky) {
+      const int iy = y * SH - PH + ky;
+      if (iy < 0 || iy >= p.ih) continue;
+      for (int kx = 0; kx < KW; ++kx) {
+        const int ix = x * SW - PW + kx;
+        if (ix < 0 || ix >= p.iw) continue;
+        const int a = (iz * p.ih + iy) * p.iw + ix;
+        const float v = src_at(base + a);
+        if (v > best || best_at < 0 || isnan(v)) {
+          best = v;
+          best_at = a;
+        }
+      }
+    }
+  }
+}
+
+// The gradient of the input at (z, y, x) of a plane whose outputs start at `obase`: the sum
+// over the windows o with o * s - pad <= z < o * s - pad + k (numerators kept non-negative)
+// whose argmax it is.
+float window_grad(int obase, int z, int y, int x) {
+  const int at = (z * p.ih + y) * p.iw + x;
+  const int z0 = max(0, (z + PD - KD + SD) / SD), z1 = min(p.od - 1, (z + PD) / SD);
+  const int y0 = max(0, (y + PH - KH + SH) / SH), y1 = min(p.oh - 1, (y + PH) / SH);
+  const int x0 = max(0, (x + PW - KW + SW) / SW), x1 = min(p.ow - 1, (x + PW) / SW);
+  float g = 0.0;
+  for (int oz = z0; oz <= z1; ++oz)
+    for (int oy = y0; oy <= y1; ++oy)
+      for (int ox = x0; ox <= x1; ++ox) {
+        const int o = obase + (oz * p.oh + oy) * p.ow + ox;
+        if (argmax[p.arg_off + o] == at) g += src_at(o);
+      }
+  return g;
+}
 
 void main() {
   const int i = int(flat_index());
   if (i >= p.total) return;
   if (BACKWARD && SCATTER) {  // i runs over the outputs
     const int plane = int(fast_div(uint(i), p.div_plane));
-    dst[p.dst_off + plane * p.id * p.ih * p.iw + argmax[p.arg_off + i]] = src[p.src_off + i];
+    dst[p.dst_off + plane * p.id * p.ih * p.iw + argmax[p.arg_off + i]] = src_at(i);
     return;
   }
-  // dst coordinates: plane, z, y, x.
+  // dst coordinates: plane, z, y, x (the first of W).
+  const int row = (BACKWARD ? p.iw : p.ow) / W, slice = (BACKWARD ? p.ih : p.oh) * row;
   const int plane = int(fast_div(uint(i), p.div_plane));
-  const int at = i - plane * (BACKWARD ? p.id * p.ih * p.iw : p.od * p.oh * p.ow);
+  const int at = i - plane * (BACKWARD ? p.id : p.od) * slice;
   const int z = int(fast_div(uint(at), p.div_slice));
-  const int r = at - z * (BACKWARD ? p.ih * p.iw : p.oh * p.ow);
+  const int r = at - z * slice;
   const int y = int(fast_div(uint(r), p.div_row));
-  const int x = r - y * (BACKWARD ? p.iw : p.ow);
-  if (!BACKWARD) {
-    const int base = p.src_off + plane * p.id * p.ih * p.iw;
-    float best = -1.0 / 0.0;
-    int best_at = -1;
-    for (int kz = 0; kz < KD; ++kz) {
-      const int iz = z * SD - PD + kz;
-      if (iz < 0 || iz >= p.id) continue;
-      for (int ky = 0; ky < KH; ++ky) {
-        const int iy = y * SH - PH + ky;
-        if (iy < 0 || iy >= p.ih) continue;
-        for (int kx = 0; kx < KW; ++kx) {
-          const int ix = x * SW - PW + kx;
-          if (ix < 0 || ix >= p.iw) continue;
-          const int a = (iz * p.ih + iy) * p.iw + ix;
-          const float v = src[base + a];
-          if (v > best || best_at < 0 || isnan(v)) {
-            best = v;
-            best_at = a;
-            if (isnan(v)) break;
-          }
-        }
-      }
-    }
-    argmax[p.arg_off + i] = best_at;
-    dst[p.dst_off + i] = best;
-    return;
+  const int x = (r - y * row) * W;
+  vec4 v;
+  ivec4 arg;
+  [[unroll]] for (int j = 0; j < W; ++j) {
+    if (BACKWARD) v[j] = window_grad(plane * p.od * p.oh * p.ow, z, y, x + j);
+    else window_max(plane * p.id * p.ih * p.iw, z, y, x + j, v[j], arg[j]);
   }
-  // Windows o with o * s - pad <= z < o * s - pad + k (numerators kept non-negative).
-  const int z0 = max(0, (z + PD - KD + SD) / SD), z1 = min(p.od - 1, (z + PD) / SD);
-  const int y0 = max(0, (y + PH - KH + SH) / SH), y1 = min(p.oh - 1, (y + PH) / SH);
-  const int x0 = max(0, (x + PW - KW + SW) / SW), x1 = min(p.ow - 1, (x + PW) / SW);
-  const int obase = plane * p.od * p.oh * p.ow;
-  float g = 0.0;
-  for (int oz = z0; oz <= z1; ++oz)
-    for (int oy = y0; oy <= y1; ++oy)
-      for (int ox = x0; ox <= x1; ++ox) {
-        const int o = obase + (oz * p.oh + oy) * p.ow + ox;
-        if (argmax[p.arg_off + o] == at) g += src[p.src_off + o];
-      }
-  dst[p.dst_off + i] = g;
+  if (X4) {
+    if (!BACKWARD) argmax4[p.arg_off + i] = arg;
+    dst4[p.dst_off + i] = v;
+  } else {
+    if (!BACKWARD) argmax[p.arg_off + i] = arg.x;
+    dst[p.dst_off + i] = v.x;
+  }
 }

@@ -18,8 +18,12 @@
 layout(local_size_x_id = 0) in;
 layout(constant_id = 1) const bool SHIFT4 = false;
 layout(constant_id = 2) const bool INTERLEAVE = false;
+// TEXEL: src read through an R32F texel view (llvmpipe fetches texels for all lanes at once;
+// storage loads go lane by lane), unless the view would exceed maxTexelBufferElements.
+layout(constant_id = 3) const bool TEXEL = false;
 layout(binding = 0) readonly buffer Src { float src[]; };
 layout(binding = 1) writeonly buffer Dst { float dst[]; };
+layout(binding = 2) uniform samplerBuffer src_texels;
 layout(push_constant) uniform Push {
   int len, cs, channels, batch;
   int sz, sy, sx;  // stride = phases per axis
@@ -27,7 +31,7 @@ layout(push_constant) uniform Push {
   int pz, py, px;  // front padding
   int dz, dy, dx;  // source extent
   int src_off, dst_off;
-  int samples, unused;
+  int samples, src_texel_off;  // src_texel_off: src's offset in its texel view
   uvec2 div_cs, div_gx, div_gy, div_gz, div_batch;  // fast_div() by cs, gx, gy, gz, batch
 } p;
 
@@ -39,7 +43,8 @@ float fetch(uint b, uint c, uint ph, uint z, uint y, uint x) {
   if (phases > 1) phz = int(ph) / (p.sy * p.sx), phy = (int(ph) / p.sx) % p.sy, phx = int(ph) % p.sx;
   const int iz = p.sz * int(z) + phz - p.pz, iy = p.sy * int(y) + phy - p.py, ix = p.sx * int(x) + phx - p.px;
   if (iz < 0 || iy < 0 || ix < 0 || iz >= p.dz || iy >= p.dy || ix >= p.dx) return 0.0;
-  return src[p.src_off + ((int(b) * p.channels + int(c)) * p.dz + iz) * p.dy * p.dx + iy * p.dx + ix];
+  const int i = ((int(b) * p.channels + int(c)) * p.dz + iz) * p.dy * p.dx + iy * p.dx + ix;
+  return TEXEL ? texelFetch(src_texels, p.src_texel_off + i).x : src[p.src_off + i];
 }
 
 // Point f of the layout: with INTERLEAVE, f counts grid points (texels) and `group` is the

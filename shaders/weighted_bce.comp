@@ -1,61 +1,107 @@
 #version 450
 #extension GL_GOOGLE_include_directive : require
 // The 3D-NVS loss, fused: r[b][n] = sum_k p[b][k] V[b][k][n], clamped to [eps, 1 - eps],
-// loss = mean over b, n of BCE(r, t) (each log clamped at -100 as PyTorch does).
-//   MODE 0, per (b, n): the loss term / (B N) and dL/dr (0 where r was clamped). Without
-//          WEIGHTED, K = 1 and r = V: plain mean BCE.
-//   MODE 1, per (b, k, n): dL/dV = p[b][k] dL/dr[b][n].
-//   MODE 2, one workgroup per (b, k): dL/dp = sum_n V[b][k][n] dL/dr[b][n], in a fixed order.
+// loss = mean over b, n of BCE(r, t) (each log clamped at -100 as PyTorch does). Without
+// WEIGHTED, K = 1 and r = V: plain mean BCE.
+//   MODE 0, workgroup (g, b) over a chunk of sample b's voxels, one pass over V and t: with
+//          DV, dL/dV = p[b][k] dL/dr (dL/dr 0 where r was clamped; without WEIGHTED that is
+//          dL/dr itself); into part[b][g] the chunk's loss and, with DP, its
+//          dL/dp[k] = sum_n V[b][k][n] dL/dr[b][n], each summed over the lanes in a fixed order.
+//   MODE 1, one invocation per output: loss = the sum of every chunk's, dp[b][k] = the sum of
+//          sample b's chunks' (in chunk order: the same result on every run).
 #include "common.glsl"
 layout(local_size_x_id = 0) in;
 layout(constant_id = 1) const int MODE = 0;
 layout(constant_id = 2) const bool WEIGHTED = true;
+layout(constant_id = 3) const int K = 1;  // specialised: the per-view accumulators stay in registers
+layout(constant_id = 4) const bool DV = false;
+layout(constant_id = 5) const bool DP = false;
+// VEC4: four voxels per lane, V and t read through RGBA32F texel views and dV written through a
+// vec4 view (N a multiple of 4: kernels::vec4_fits()); N, chunk and their offsets are then in
+// vec4s (V's and t's in their texel views). The scalar path loads one voxel into all four
+// components and counts only the first.
+layout(constant_id = 6) const bool VEC4 = false;
 layout(binding = 0) readonly buffer V { float v[]; };
 layout(binding = 1) readonly buffer P { float pr[]; };
 layout(binding = 2) readonly buffer T { float t[]; };
-layout(binding = 3) buffer DR { float dr[]; };      // MODE 0 writes, 1 and 2 read
-layout(binding = 4) writeonly buffer Out { float o[]; };  // MODE 0: loss terms; 1: dV; 2: dp
+layout(binding = 3) writeonly buffer DVOut { float dv[]; };
+layout(binding = 3) writeonly buffer DVOut4 { vec4 dv4[]; };
+layout(binding = 4) buffer Part { float part[]; };  // B x chunks x (1 + K): loss, dp[0..K)
+layout(binding = 5) writeonly buffer Loss { float loss[]; };
+layout(binding = 6) writeonly buffer DPOut { float dp[]; };
+layout(binding = 7) uniform samplerBuffer v4;
+layout(binding = 8) uniform samplerBuffer t4;
 layout(push_constant) uniform Push {
-  uvec2 div_N, div_K;  // fast_div() by N and by K: the index maps divide every element's index
-  int B, K, N;
-  float eps;
-  int v_off, p_off, t_off, dr_off, o_off;
+  int B, N, chunk, chunks;  // chunk: voxels per workgroup; chunks per sample
+  float eps, inv_count;     // inv_count: 1 / (B N)
+  int v_off, p_off, t_off, dv_off, part_off, loss_off, dp_off;
 } p;
 const int L = int(gl_WorkGroupSize.x);
-shared float partial[L];
+const int W = 1 + K;  // partial sums per chunk
+shared float partial[L][W];
+
+vec4 load_v(int i) { return VEC4 ? texelFetch(v4, p.v_off + i) : vec4(v[p.v_off + i]); }
+vec4 load_t(int i) { return VEC4 ? texelFetch(t4, p.t_off + i) : vec4(t[p.t_off + i]); }
+void store_dv(int i, vec4 x) {
+  if (VEC4) dv4[p.dv_off + i] = x;
+  else dv[p.dv_off + i] = x.x;
+}
+
+void chunk_sums() {
+  const int g = int(gl_WorkGroupID.x), b = int(gl_WorkGroupID.y), lane = int(gl_LocalInvocationID.x);
+  // (Set by a branch: a select between vectors on a specialization constant became a constant
+  // op that this device evaluated wrongly.)
+  vec4 counted = vec4(1, 0, 0, 0);
+  if (VEC4) counted = vec4(1);
+  float pk[K];
+  [[unroll]] for (int k = 0; k < K; ++k) pk[k] = WEIGHTED ? pr[p.p_off + b * K + k] : 1.0;
+  float acc[W];
+  [[unroll]] for (int j = 0; j < W; ++j) acc[j] = 0.0;
+  const int end = min((g + 1) * p.chunk, p.N);
+  for (int n = g * p.chunk + lane; n < end; n += L) {
+    vec4 vk[K];
+    vec4 r = vec4(0);
+    [[unroll]] for (int k = 0; k < K; ++k) {
+      vk[k] = load_v((b * K + k) * p.N + n);
+      r = fma(vec4(pk[k]), vk[k], r);
+    }
+    const vec4 rc = clamp(r, p.eps, 1.0 - p.eps), tv = load_t(b * p.N + n);
+    const vec4 term = -(tv * max(log(rc), -100.0) + (1.0 - tv) * max(log(1.0 - rc), -100.0));
+    acc[0] += dot(term, counted);
+    if (DV || DP) {
+      const bvec4 inside = bvec4(uvec4(greaterThanEqual(r, vec4(p.eps))) & uvec4(lessThanEqual(r, vec4(1.0 - p.eps))));
+      const vec4 dr = mix(vec4(0), (rc - tv) / (rc * (1.0 - rc)) * p.inv_count, inside);
+      [[unroll]] for (int k = 0; k < K; ++k) {
+        if (DV) store_dv((b * K + k) * p.N + n, pk[k] * dr);
+        if (DP) acc[1 + k] += dot(vk[k] * dr, counted);
+      }
+    }
+  }
+  [[unroll]] for (int j = 0; j < W; ++j) partial[lane][j] = acc[j];
+  barrier();
+  for (int w = L / 2; w > 0; w /= 2) {
+    if (lane < w)
+      [[unroll]] for (int j = 0; j < W; ++j) partial[lane][j] += partial[lane + w][j];
+    barrier();
+  }
+  if (lane == 0)
+    [[unroll]] for (int j = 0; j < W; ++j) part[p.part_off + (b * p.chunks + g) * W + j] = partial[0][j] * (j == 0 ? p.inv_count : 1.0);
+}
 
 void main() {
   if (MODE == 0) {
-    const int i = int(flat_index());
-    if (i >= p.B * p.N) return;
-    const int b = int(fast_div(uint(i), p.div_N)), n = i - b * p.N;
-    float r = 0.0;
-    if (WEIGHTED) {
-      for (int k = 0; k < p.K; ++k) r = fma(pr[p.p_off + b * p.K + k], v[p.v_off + (b * p.K + k) * p.N + n], r);
-    } else {
-      r = v[p.v_off + i];
-    }
-    const float rc = clamp(r, p.eps, 1.0 - p.eps), tv = t[p.t_off + i];
-    const float inv_count = 1.0 / float(p.B * p.N);
-    const float lr = max(log(rc), -100.0), l1r = max(log(1.0 - rc), -100.0);
-    o[p.o_off + i] = -(tv * lr + (1.0 - tv) * l1r) * inv_count;
-    const bool inside = r >= p.eps && r <= 1.0 - p.eps;
-    dr[p.dr_off + i] = inside ? (rc - tv) / (rc * (1.0 - rc)) * inv_count : 0.0;
-  } else if (MODE == 1) {
-    const int i = int(flat_index());
-    if (i >= p.B * p.K * p.N) return;
-    const int bk = int(fast_div(uint(i), p.div_N)), n = i - bk * p.N, b = int(fast_div(uint(bk), p.div_K));
-    o[p.o_off + i] = pr[p.p_off + bk] * dr[p.dr_off + b * p.N + n];
-  } else {
-    const int bk = int(gl_WorkGroupID.x), lane = int(gl_LocalInvocationID.x), b = int(fast_div(uint(bk), p.div_K));
+    chunk_sums();
+    return;
+  }
+  const int i = int(gl_GlobalInvocationID.x);
+  if (i == p.B * K) {
     float s = 0.0;
-    for (int n = lane; n < p.N; n += L) s = fma(v[p.v_off + bk * p.N + n], dr[p.dr_off + b * p.N + n], s);
-    partial[lane] = s;
-    barrier();
-    for (int w = L / 2; w > 0; w /= 2) {
-      if (lane < w) partial[lane] += partial[lane + w];
-      barrier();
-    }
-    if (lane == 0) o[p.o_off + bk] = partial[0];
+    for (int c = 0; c < p.B * p.chunks; ++c) s += part[p.part_off + c * W];
+    loss[p.loss_off] = s;
+  } else if (DP && i < p.B * K) {
+    const int b = i / K, k = i - b * K;
+    float s = 0.0;
+    for (int c = 0; c < p.chunks; ++c) s += part[p.part_off + (b * p.chunks + c) * W + 1 + k];
+    dp[p.dp_off + i] = s;
   }
 }

@@ -97,7 +97,11 @@ TEST_CASE("Max pooling 2-D and 3-D matches the reference, argmax included", "[ke
   };
   for (const Case& c : {Case{{2, 3, 9, 11}, {1, 3, 3}, {0, 0, 0}, {0, 0, 0}}, Case{{2, 2, 7, 6}, {1, 2, 2}, {0, 2, 2}, {0, 1, 1}},
                         Case{{1, 4, 24, 24}, {1, 3, 3}, {0, 2, 2}, {0, 1, 1}}, Case{{2, 3, 6, 6, 6}, {2, 2, 2}, {0, 0, 0}, {0, 0, 0}},
-                        Case{{1, 2, 33, 33, 33}, {2, 2, 2}, {0, 0, 0}, {0, 0, 0}}, Case{{3, 1, 5, 7, 9}, {3, 3, 3}, {2, 2, 2}, {1, 1, 1}}}) {
+                        Case{{1, 2, 33, 33, 33}, {2, 2, 2}, {0, 0, 0}, {0, 0, 0}}, Case{{3, 1, 5, 7, 9}, {3, 3, 3}, {2, 2, 2}, {1, 1, 1}},
+                        // Rows of whole vec4s (four positions per invocation): in the forward only (the
+                        // backward scatters), in both passes (overlapping windows), in the backward only.
+                        Case{{2, 3, 6, 16, 16}, {2, 2, 2}, {0, 0, 0}, {0, 0, 0}}, Case{{2, 2, 24, 24}, {1, 3, 3}, {0, 2, 2}, {0, 1, 1}},
+                        Case{{2, 3, 4, 12, 12}, {2, 3, 3}, {0, 2, 2}, {0, 1, 1}}}) {
     MaxPool pool(ctx, c.shape, c.k, c.s, c.p);
     const Shape& ys = pool.output_shape();
     // Distinct values so the argmax is unique.
@@ -128,7 +132,8 @@ TEST_CASE("Max pooling 2-D and 3-D matches the reference, argmax included", "[ke
 
 TEST_CASE("Softmax over any axis matches the reference and is stable", "[kernels][ops]") {
   Context& ctx = test::context();
-  for (auto [shape, axis] : std::vector<std::pair<Shape, int>>{{{3, 4, 5}, 1}, {{6, 7}, 0}, {{2, 11}, 1}, {{300, 2, 9}, -1}}) {
+  for (auto [shape, axis] : std::vector<std::pair<Shape, int>>{{{3, 4, 5}, 1}, {{6, 7}, 0}, {{2, 11}, 1}, {{300, 2, 9}, -1}, {{3, 5, 12}, 1}}) {
+    // (inner 12: four lines per invocation through vec4s)
     auto x = test::random_values(size_t(shape_numel(shape)), 9, -30, 30), gy = test::random_values(x.size(), 10);
     x[0] = 1e4f;  // stays finite: the maximum is subtracted first
     Tensor X = Tensor::from(ctx, shape, x), Y = Tensor::empty(ctx, shape), GY = Tensor::from(ctx, shape, gy), GX = Tensor::empty(ctx, shape);
