@@ -197,6 +197,16 @@ void Recorder::copy(const BufferRange& src, const BufferRange& dst) {
   keep_alive_.push_back(dst.buffer);
 }
 
+void Recorder::fill(const BufferRange& dst, uint32_t word) {
+  if (dst.offset % 4 || dst.size % 4) throw Error("fill: offset " + std::to_string(dst.offset) + " and size " + std::to_string(dst.size) + " must be multiples of 4");
+  if (!dst.size) return;
+  Span w{dst.buffer->handle(), dst.offset, dst.offset + dst.size};
+  begin();
+  order_after_earlier({}, {&w, 1});
+  vkCmdFillBuffer(cb_, dst.buffer->handle(), dst.offset, dst.size, word);
+  keep_alive_.push_back(dst.buffer);
+}
+
 void Recorder::submit() {
   if (!recording_) return;
   // Make every write of this recording visible to the host once the fence has signalled.

@@ -52,6 +52,8 @@ class Recorder {
     dispatch(p, std::span<const Arg>(args.begin(), args.size()), nullptr, 0, gx, gy, gz);
   }
   void copy(const BufferRange& src, const BufferRange& dst);
+  // Every 4-byte word of dst (offset and size multiples of 4) set to `word` (vkCmdFillBuffer).
+  void fill(const BufferRange& dst, uint32_t word);
 
   void submit();  // ends the recording and submits it; returns at once
   void wait();    // waits for the submission; the recorder can then record again

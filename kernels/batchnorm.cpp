@@ -1,9 +1,13 @@
 #include "batchnorm.hpp"
 
+#include <algorithm>
+
 #include "dispatch.hpp"
 #include "reduce.hpp"
 
 namespace nvs::kernels {
+
+constexpr uint32_t kApplyLocal = 256;  // invocations per workgroup of batchnorm_apply.comp
 
 BatchNorm::BatchNorm(Context& ctx, const Shape& input, Act act, float act_param, float eps, float momentum)
     : shape_(input), act_(act), act_param_(act_param), eps_(eps), momentum_(momentum) {
@@ -11,6 +15,11 @@ BatchNorm::BatchNorm(Context& ctx, const Shape& input, Act act, float act_param,
   for (int64_t v : input)
     if (v <= 0) fail("batchnorm", "zero-sized input " + shape_string(input));
   if (act == Act::Clamp01 || act == Act::Sigmoid) fail("batchnorm", std::string("cannot fuse ") + act_name(act));
+  // The apply pass runs kApplyLocal positions of a plane per workgroup along x (apply()).
+  const auto& limits = ctx.profile().max_workgroup_count;
+  const int64_t spatial = shape_numel(input) / (input[0] * input[1]);
+  if ((spatial + kApplyLocal - 1) / kApplyLocal > limits[0] || (input[0] * input[1] + limits[1] - 1) / limits[1] > limits[2])
+    fail("batchnorm", "input " + shape_string(input) + " needs more workgroups than this device allows");
   stats_ = Tensor::empty(ctx, {7, input[1]});
   if (act != Act::Identity) g_ = Tensor::empty(ctx, input);
 }
@@ -87,22 +96,24 @@ void BatchNorm::apply(Recorder& rec, bool backward, const Tensor& x, const Tenso
   AlignedArg tx = texel_arg(x), tg = texel_arg(g);
   const bool v4 = vec4_fits(spatial, {tx, tg, ao});
   const int32_t w = v4 ? 4 : 1;
+  const int64_t planes = shape_[0] * channels();
   struct {
-    FastDivisor div_spatial, div_channels;  // first: uvec2s are 8-byte aligned in the shader's block
-    int32_t total, channels;
+    int32_t spatial, planes, channels;
     float param, n;
     int32_t x_off, st_off, g_off, o_off;
-  } p{fast_divisor(uint32_t(spatial / w)), fast_divisor(uint32_t(channels())), int32_t(x.numel() / w), int32_t(channels()), act_param_,
-      float(shape_numel(shape_) / channels()), int32_t(v4 ? tx.offset : ax.offset) / w, int32_t(as.offset), int32_t(v4 ? tg.offset : ag.offset) / w,
-      int32_t(ao.offset) / w};
-  constexpr uint32_t kLocal = 256;
-  auto grid = grid_1d(ctx, uint64_t(p.total), kLocal);
+  } p{int32_t(spatial / w), int32_t(planes), int32_t(channels()), act_param_, float(shape_numel(shape_) / channels()),
+      int32_t(v4 ? tx.offset : ax.offset) / w, int32_t(as.offset), int32_t(v4 ? tg.offset : ag.offset) / w, int32_t(ao.offset) / w};
+  // x: positions in a plane; y and z: planes (y up to the device's limit; the constructor
+  // checked that these fit).
+  const uint64_t max_y = ctx.profile().max_workgroup_count[1];
+  const uint32_t gx = uint32_t((p.spatial + kApplyLocal - 1) / kApplyLocal), gy = uint32_t(std::min<uint64_t>(uint64_t(planes), max_y)),
+                 gz = uint32_t((uint64_t(planes) + max_y - 1) / max_y);
   const std::string name = std::string("batchnorm_") + (backward ? (trained_ ? "backward_train" : "backward_eval")
                                                                  : std::string(act_name(act_)) + "_forward") + (v4 ? "_vec4" : "");
   rec.dispatch(pipeline(ctx, "batchnorm_apply", name,
                         {BindingKind::Storage, BindingKind::Storage, BindingKind::Storage, BindingKind::Storage, BindingKind::Texel, BindingKind::Texel},
-                        {kLocal, backward ? 0u : uint32_t(act_), backward ? 1u : 0u, trained_ ? 1u : 0u, v4 ? 1u : 0u}, sizeof p),
-               {ax.arg, as.arg, ag.arg, ao.arg, tx.arg, tg.arg}, p, grid.x, grid.y);
+                        {kApplyLocal, backward ? 0u : uint32_t(act_), backward ? 1u : 0u, trained_ ? 1u : 0u, v4 ? 1u : 0u}, sizeof p),
+               {ax.arg, as.arg, ag.arg, ao.arg, tx.arg, tg.arg}, p, gx, gy, gz);
 }
 
 }  // namespace nvs::kernels

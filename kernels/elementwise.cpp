@@ -1,5 +1,7 @@
 #include "elementwise.hpp"
 
+#include <bit>
+
 #include "dispatch.hpp"
 
 namespace nvs::kernels {
@@ -13,15 +15,7 @@ static void same_numel(const char* op, const Tensor& a, const Tensor& b) {
 
 void fill(Recorder& rec, const Tensor& dst, float value) {
   if (!dst.defined()) fail("fill", "undefined tensor");
-  Context& ctx = rec.context();
-  AlignedArg d = aligned_arg(dst, Access::Write);
-  struct {
-    uint32_t n;
-    float value;
-    uint32_t off;
-  } push{uint32_t(dst.numel()), value, d.offset};
-  auto g = grid_1d(ctx, dst.numel(), kLocal);
-  rec.dispatch(pipeline(ctx, "fill", "fill", {BindingKind::Storage}, {kLocal}, sizeof push), {d.arg}, push, g.x, g.y);
+  rec.fill(dst.range(), std::bit_cast<uint32_t>(value));  // a transfer: memset on CPU devices
 }
 
 void copy2d(Recorder& rec, const Tensor& src, const Tensor& dst, const Block2d& b) {

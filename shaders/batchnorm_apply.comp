@@ -22,18 +22,18 @@ layout(binding = 3) writeonly buffer Out4 { vec4 o4[]; };
 layout(binding = 4) uniform samplerBuffer x4;
 layout(binding = 5) uniform samplerBuffer g4;
 layout(push_constant) uniform Push {
-  uvec2 div_spatial, div_channels;  // fast_div() by the spatial size (in vec4s when VEC4), by C
-  int total, channels;  // total in vec4s when VEC4
+  int spatial, planes, channels;  // spatial in vec4s when VEC4; planes = N C
   float param, n;
   int x_off, st_off, g_off, o_off;  // x, g and o in vec4s when VEC4 (x and g then in their texel views)
 } p;
 
+// Workgroups (x, y + z * gl_NumWorkGroups.y) run over the positions of plane (n, c): c is the
+// same for the whole workgroup, so its coefficients are one load each, not one per lane, and
+// no index is divided per element.
 void main() {
-  const int i = int(flat_index());
-  if (i >= p.total) return;
-  const int C = p.channels;
-  const uint nc = fast_div(uint(i), p.div_spatial);
-  const int c = int(nc - fast_div(nc, p.div_channels) * uint(C)), s = p.st_off + c;
+  const int plane = int(gl_WorkGroupID.y + gl_WorkGroupID.z * gl_NumWorkGroups.y), at = int(gl_GlobalInvocationID.x);
+  if (plane >= p.planes || at >= p.spatial) return;
+  const int C = p.channels, c = plane % C, s = p.st_off + c, i = plane * p.spatial + at;
   const vec4 xv = VEC4 ? texelFetch(x4, p.x_off + i) : vec4(x[p.x_off + i]);
   vec4 r;
   if (!BACKWARD) {

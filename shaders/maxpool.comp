@@ -23,7 +23,9 @@ layout(constant_id = 10) const int PW = 0;
 // puts its gradient at its argmax; otherwise each input gathers from its windows.
 layout(constant_id = 11) const bool SCATTER = false;
 // X4: each invocation takes four neighbouring positions along x of a dst row (that row's length
-// a multiple of 4, dst and argmax offsets too): one index decomposition and vec4 stores for four.
+// a multiple of 4, dst and argmax offsets too): one index decomposition and vec4 stores for
+// four; scattering, four neighbouring outputs of a plane (its size a multiple of 4), their
+// argmax read as one ivec4.
 layout(constant_id = 12) const bool X4 = false;
 // TEXEL: src read through an R32F texel view (llvmpipe fetches texels for all lanes at once;
 // storage loads go lane by lane), unless the view would exceed maxTexelBufferElements.
@@ -32,13 +34,13 @@ layout(binding = 0) readonly buffer In { float src[]; };  // forward: x; backwar
 layout(binding = 3) uniform samplerBuffer src_texels;
 layout(binding = 1) buffer Arg { int argmax[]; };        // per output: index into the input plane
 layout(binding = 2) writeonly buffer Out { float dst[]; };  // forward: y; backward: gx
-layout(binding = 1) writeonly buffer Arg4 { ivec4 argmax4[]; };
+layout(binding = 1) buffer Arg4 { ivec4 argmax4[]; };
 layout(binding = 2) writeonly buffer Out4 { vec4 dst4[]; };
 layout(push_constant) uniform Push {
   uvec2 div_plane, div_slice, div_row;  // by the dst plane, slice (h w) and row (w) sizes, in groups of 4 along x with X4
   int total;  // invocations: dst elements, or groups of 4 with X4
   int id, ih, iw, od, oh, ow;
-  int src_off, arg_off, dst_off;  // with X4 dst_off in vec4s, and the forward's arg_off
+  int src_off, arg_off, dst_off;  // with X4 dst_off in vec4s, and arg_off where argmax4 is used
   int src_texel_off;               // src's offset in its texel view
 } p;
 
@@ -92,9 +94,10 @@ float window_grad(int obase, int z, int y, int x) {
 void main() {
   const int i = int(flat_index());
   if (i >= p.total) return;
-  if (BACKWARD && SCATTER) {  // i runs over the outputs
-    const int plane = int(fast_div(uint(i), p.div_plane));
-    dst[p.dst_off + plane * p.id * p.ih * p.iw + argmax[p.arg_off + i]] = src_at(i);
+  if (BACKWARD && SCATTER) {  // i runs over the outputs (groups of W)
+    const int base = p.dst_off + int(fast_div(uint(i), p.div_plane)) * p.id * p.ih * p.iw;
+    const ivec4 at = X4 ? argmax4[p.arg_off + i] : ivec4(argmax[p.arg_off + i]);
+    [[unroll]] for (int j = 0; j < W; ++j) dst[base + at[j]] = src_at(i * W + j);
     return;
   }
   // dst coordinates: plane, z, y, x (the first of W).

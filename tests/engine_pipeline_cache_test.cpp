@@ -20,8 +20,9 @@ static fs::path fresh_dir(const std::string& name) {
 static void run_some_kernels(Context& ctx) {
   Tensor x = Tensor::empty(ctx, {100}), y = Tensor::empty(ctx, {100}), s = Tensor::empty(ctx, {1});
   Recorder rec(ctx);
-  kernels::fill(rec, x, 1);
+  kernels::fill(rec, x, 1);  // a transfer, no pipeline
   kernels::add(rec, x, x, y);
+  kernels::mul(rec, y, x, y);
   kernels::sum(rec, y, s);
   rec.run();
   CHECK(s.download()[0] == 200.0f);

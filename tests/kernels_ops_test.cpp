@@ -98,8 +98,9 @@ TEST_CASE("Max pooling 2-D and 3-D matches the reference, argmax included", "[ke
   for (const Case& c : {Case{{2, 3, 9, 11}, {1, 3, 3}, {0, 0, 0}, {0, 0, 0}}, Case{{2, 2, 7, 6}, {1, 2, 2}, {0, 2, 2}, {0, 1, 1}},
                         Case{{1, 4, 24, 24}, {1, 3, 3}, {0, 2, 2}, {0, 1, 1}}, Case{{2, 3, 6, 6, 6}, {2, 2, 2}, {0, 0, 0}, {0, 0, 0}},
                         Case{{1, 2, 33, 33, 33}, {2, 2, 2}, {0, 0, 0}, {0, 0, 0}}, Case{{3, 1, 5, 7, 9}, {3, 3, 3}, {2, 2, 2}, {1, 1, 1}},
-                        // Rows of whole vec4s (four positions per invocation): in the forward only (the
-                        // backward scatters), in both passes (overlapping windows), in the backward only.
+                        // Rows of whole vec4s (four positions per invocation): in the forward and the
+                        // scatter (planes of whole vec4s), in both passes (overlapping windows), in the
+                        // backward only.
                         Case{{2, 3, 6, 16, 16}, {2, 2, 2}, {0, 0, 0}, {0, 0, 0}}, Case{{2, 2, 24, 24}, {1, 3, 3}, {0, 2, 2}, {0, 1, 1}},
                         Case{{2, 3, 4, 12, 12}, {2, 3, 3}, {0, 2, 2}, {0, 1, 1}}}) {
     MaxPool pool(ctx, c.shape, c.k, c.s, c.p);
