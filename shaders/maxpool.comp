@@ -2,9 +2,9 @@
 #extension GL_GOOGLE_include_directive : require
 // Max pooling over N x C x D x H x W (D = 1 for 2-D), PyTorch's semantics: padding counts as
 // -inf, the first maximum in window order wins, and its flat input index is kept (as int
-// bits in a float tensor) for the backward. The backward gathers rather than scatters: each
-// input sums the gradients of the windows whose argmax it is, in a fixed order, so
-// overlapping windows need no atomics and the result is deterministic.
+// bits in a float tensor) for the backward. Where windows overlap the backward gathers rather
+// than scatters: each input sums the gradients of the windows whose argmax it is, in a fixed
+// order, so it needs no atomics and the result is deterministic.
 #include "common.glsl"
 // The window is specialised (few shapes per model), so the stride divisions compile to
 // multiplies; the index decomposition uses fast_div().
