@@ -18,7 +18,7 @@ BatchNorm::BatchNorm(Context& ctx, const Shape& input, Act act, float act_param,
   // The apply pass runs kApplyLocal positions of a plane per workgroup along x (apply()).
   const auto& limits = ctx.profile().max_workgroup_count;
   const int64_t spatial = shape_numel(input) / (input[0] * input[1]);
-  if ((spatial + kApplyLocal - 1) / kApplyLocal > limits[0] || (input[0] * input[1] + limits[1] - 1) / limits[1] > limits[2])
+  if ((spatial + kApplyLocal - 1) / kApplyLocal > limits[0] || input[1] > limits[1] || input[0] > limits[2])
     fail("batchnorm", "input " + shape_string(input) + " needs more workgroups than this device allows");
   stats_ = Tensor::empty(ctx, {7, input[1]});
   if (act != Act::Identity) g_ = Tensor::empty(ctx, input);
@@ -93,27 +93,23 @@ void BatchNorm::apply(Recorder& rec, bool backward, const Tensor& x, const Tenso
   AlignedArg ax = aligned_arg(x, Access::Read), as = aligned_arg(stats_, Access::Read), ag = aligned_arg(g, Access::Read);
   AlignedArg ao = aligned_arg(out, Access::Write);
   const int64_t spatial = shape_numel(shape_) / (shape_[0] * channels());
-  AlignedArg tx = texel_arg(x), tg = texel_arg(g);
+  AlignedArg tx = texel_arg(x), tg = texel_arg(g), ts = texel_arg(stats_, BindingKind::TexelScalar);
   const bool v4 = vec4_fits(spatial, {tx, tg, ao});
   const int32_t w = v4 ? 4 : 1;
-  const int64_t planes = shape_[0] * channels();
   struct {
-    int32_t spatial, planes, channels;
+    int32_t spatial, channels;
     float param, n;
-    int32_t x_off, st_off, g_off, o_off;
-  } p{int32_t(spatial / w), int32_t(planes), int32_t(channels()), act_param_, float(shape_numel(shape_) / channels()),
-      int32_t(v4 ? tx.offset : ax.offset) / w, int32_t(as.offset), int32_t(v4 ? tg.offset : ag.offset) / w, int32_t(ao.offset) / w};
-  // x: positions in a plane; y and z: planes (y up to the device's limit; the constructor
-  // checked that these fit).
-  const uint64_t max_y = ctx.profile().max_workgroup_count[1];
-  const uint32_t gx = uint32_t((p.spatial + kApplyLocal - 1) / kApplyLocal), gy = uint32_t(std::min<uint64_t>(uint64_t(planes), max_y)),
-                 gz = uint32_t((uint64_t(planes) + max_y - 1) / max_y);
+    int32_t x_off, st_off, g_off, o_off, st1_off;
+  } p{int32_t(spatial / w), int32_t(channels()), act_param_, float(shape_numel(shape_) / channels()),
+      int32_t(v4 ? tx.offset : ax.offset) / w, int32_t(as.offset), int32_t(v4 ? tg.offset : ag.offset) / w, int32_t(ao.offset) / w, int32_t(ts.offset)};
+  // x: positions in a plane; y: channels; z: samples (the constructor checked that these fit).
+  const uint32_t gx = uint32_t((p.spatial + kApplyLocal - 1) / kApplyLocal), gy = uint32_t(channels()), gz = uint32_t(shape_[0]);
   const std::string name = std::string("batchnorm_") + (backward ? (trained_ ? "backward_train" : "backward_eval")
                                                                  : std::string(act_name(act_)) + "_forward") + (v4 ? "_vec4" : "");
   rec.dispatch(pipeline(ctx, "batchnorm_apply", name,
-                        {BindingKind::Storage, BindingKind::Storage, BindingKind::Storage, BindingKind::Storage, BindingKind::Texel, BindingKind::Texel},
+                        {BindingKind::Storage, BindingKind::Storage, BindingKind::Storage, BindingKind::Storage, BindingKind::Texel, BindingKind::Texel, BindingKind::TexelScalar},
                         {kApplyLocal, backward ? 0u : uint32_t(act_), backward ? 1u : 0u, trained_ ? 1u : 0u, v4 ? 1u : 0u}, sizeof p),
-               {ax.arg, as.arg, ag.arg, ao.arg, tx.arg, tg.arg}, p, gx, gy, gz);
+               {ax.arg, as.arg, ag.arg, ao.arg, tx.arg, tg.arg, ts.arg}, p, gx, gy, gz);
 }
 
 }  // namespace nvs::kernels

@@ -28,11 +28,14 @@ static void softmax(Recorder& rec, bool backward, const Tensor& a, const Tensor*
   } p{fast_divisor(uint32_t(inner / w)), int32_t(outer), int32_t(a.size(axis)), int32_t(inner / w),
       int32_t(ga.offset / w), int32_t(gg.offset / w), int32_t(go.offset / w)};
   constexpr uint32_t kLocal = 64;
+  constexpr int64_t kMaxUnrolled = 16;  // the model's axes: 2 (fusion of a pair), 11 (the view head)
+  const uint32_t len = a.size(axis) <= kMaxUnrolled ? uint32_t(a.size(axis)) : 0u;
   auto grid = grid_1d(ctx, uint64_t(outer * inner / w), kLocal);
-  const std::string name = std::string(backward ? "softmax_backward" : "softmax_forward") + (v4 ? "_vec4" : "");
+  const std::string name = std::string(backward ? "softmax_backward" : "softmax_forward") + (v4 ? "_vec4" : "") +
+                           (len ? "_len" + std::to_string(len) : "");
   rec.dispatch(pipeline(ctx, "softmax", name,
                         {BindingKind::Storage, BindingKind::Storage, BindingKind::Storage, BindingKind::Texel, BindingKind::Texel},
-                        {kLocal, backward ? 1u : 0u, v4 ? 1u : 0u}, sizeof p),
+                        {kLocal, backward ? 1u : 0u, v4 ? 1u : 0u, len}, sizeof p),
                {ga.arg, gg.arg, go.arg, ta.arg, tg.arg}, p, grid.x, grid.y);
 }
 

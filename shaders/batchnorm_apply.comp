@@ -21,31 +21,32 @@ layout(binding = 3) writeonly buffer Out { float o[]; };
 layout(binding = 3) writeonly buffer Out4 { vec4 o4[]; };
 layout(binding = 4) uniform samplerBuffer x4;
 layout(binding = 5) uniform samplerBuffer g4;
+layout(binding = 6) uniform samplerBuffer st1;  // the stats as R32F texels
 layout(push_constant) uniform Push {
-  int spatial, planes, channels;  // spatial in vec4s when VEC4; planes = N C
+  int spatial, channels;  // spatial in vec4s when VEC4
   float param, n;
-  int x_off, st_off, g_off, o_off;  // x, g and o in vec4s when VEC4 (x and g then in their texel views)
+  int x_off, st_off, g_off, o_off, st1_off;  // x, g and o in vec4s when VEC4 (x and g then in their texel views)
 } p;
 
 // Workgroups (x, y + z * gl_NumWorkGroups.y) run over the positions of plane (n, c): c is the
 // same for the whole workgroup, so its coefficients are one load each, not one per lane, and
 // no index is divided per element.
 void main() {
-  const int plane = int(gl_WorkGroupID.y + gl_WorkGroupID.z * gl_NumWorkGroups.y), at = int(gl_GlobalInvocationID.x);
-  if (plane >= p.planes || at >= p.spatial) return;
-  const int C = p.channels, c = plane % C, s = p.st_off + c, i = plane * p.spatial + at;
+  const int c = int(gl_WorkGroupID.y), plane = int(gl_WorkGroupID.z) * p.channels + c, at = int(gl_GlobalInvocationID.x);
+  if (at >= p.spatial) return;
+  const int C = p.channels, s = p.st1_off + c, i = plane * p.spatial + at;
   const vec4 xv = VEC4 ? texelFetch(x4, p.x_off + i) : vec4(x[p.x_off + i]);
   vec4 r;
   if (!BACKWARD) {
-    const vec4 lin = fma(xv, vec4(st[s + 3 * C]), vec4(st[s + 4 * C]));
+    const vec4 lin = fma(xv, vec4(texelFetch(st1, s + 3 * C).x), vec4(texelFetch(st1, s + 4 * C).x));
     [[unroll]] for (int j = 0; j < 4; ++j) r[j] = act(ACT, lin[j], p.param);
   } else {
     vec4 g = VEC4 ? texelFetch(g4, p.g_off + i) : vec4(g_in[p.g_off + i]);
     if (TRAIN) {
-      const float invstd = st[s + 2 * C];
-      g -= (st[s + 5 * C] + (xv - st[s]) * invstd * invstd * st[s + 6 * C]) / p.n;
+      const float invstd = texelFetch(st1, s + 2 * C).x;
+      g -= (texelFetch(st1, s + 5 * C).x + (xv - texelFetch(st1, s).x) * invstd * invstd * texelFetch(st1, s + 6 * C).x) / p.n;
     }
-    r = st[s + 3 * C] * g;
+    r = texelFetch(st1, s + 3 * C).x * g;
   }
   if (VEC4) o4[p.o_off + i] = r;
   else o[p.o_off + i] = r.x;

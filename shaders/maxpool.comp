@@ -55,13 +55,13 @@ void window_max(int base, int z, int y, int x, out float best, out int best_at) 
   best_at = -1;
   for (int kz = 0; kz < KD; ++kz) {
     const int iz = z * SD - PD + kz;
-    if (iz < 0 || iz >= p.id) continue;
+    if (PD > 0 && (iz < 0 || iz >= p.id)) continue;  // unpadded windows lie inside (the output size is floored)
     for (int ky = 0; ky < KH; ++ky) {
       const int iy = y * SH - PH + ky;
-      if (iy < 0 || iy >= p.ih) continue;
+      if (PH > 0 && (iy < 0 || iy >= p.ih)) continue;
       for (int kx = 0; kx < KW; ++kx) {
         const int ix = x * SW - PW + kx;
-        if (ix < 0 || ix >= p.iw) continue;
+        if (PW > 0 && (ix < 0 || ix >= p.iw)) continue;
         const int a = (iz * p.ih + iy) * p.iw + ix;
         const float v = src_at(base + a);
         if (v > best || best_at < 0 || isnan(v)) {

@@ -10,6 +10,10 @@ layout(constant_id = 1) const bool BACKWARD = false;
 // a and g and writing through a vec4 view of o (inner a multiple of 4: kernels::vec4_fits());
 // `inner` and the offsets are then in vec4s (a's and g's in their texel views).
 layout(constant_id = 2) const bool VEC4 = false;
+// LEN: the axis length when it is small (kernels/softmax.cpp), 0 for any length. With the trip
+// counts known the loops unroll and the compiler reads each element once and takes its exp
+// once, though the code below reads it in every loop.
+layout(constant_id = 3) const int LEN = 0;
 layout(binding = 0) readonly buffer A { float a[]; };   // forward: x; backward: y
 layout(binding = 1) readonly buffer G { float g[]; };   // backward: gy
 layout(binding = 2) writeonly buffer O { float o[]; };
@@ -33,18 +37,19 @@ void main() {
   if (line >= p.outer * p.inner) return;
   const int q = int(fast_div(uint(line), p.div_inner));
   const int base = q * p.axis * p.inner + (line - q * p.inner);
+  const int len = LEN > 0 ? LEN : p.axis;
   if (!BACKWARD) {
     vec4 m = vec4(-1.0 / 0.0);
-    for (int j = 0; j < p.axis; ++j) m = max(m, load_a(base + j * p.inner));
+    [[unroll]] for (int j = 0; j < len; ++j) m = max(m, load_a(base + j * p.inner));
     vec4 s = vec4(0.0);
-    for (int j = 0; j < p.axis; ++j) s += exp(load_a(base + j * p.inner) - m);
+    [[unroll]] for (int j = 0; j < len; ++j) s += exp(load_a(base + j * p.inner) - m);
     const vec4 inv = 1.0 / s;
-    for (int j = 0; j < p.axis; ++j) store(base + j * p.inner, exp(load_a(base + j * p.inner) - m) * inv);
+    [[unroll]] for (int j = 0; j < len; ++j) store(base + j * p.inner, exp(load_a(base + j * p.inner) - m) * inv);
     return;
   }
   vec4 dot = vec4(0.0);
-  for (int j = 0; j < p.axis; ++j) dot += load_a(base + j * p.inner) * load_g(base + j * p.inner);
-  for (int j = 0; j < p.axis; ++j) {
+  [[unroll]] for (int j = 0; j < len; ++j) dot += load_a(base + j * p.inner) * load_g(base + j * p.inner);
+  [[unroll]] for (int j = 0; j < len; ++j) {
     const int k = base + j * p.inner;
     store(k, load_a(k) * (load_g(k) - dot));
   }

@@ -133,8 +133,10 @@ TEST_CASE("Max pooling 2-D and 3-D matches the reference, argmax included", "[ke
 
 TEST_CASE("Softmax over any axis matches the reference and is stable", "[kernels][ops]") {
   Context& ctx = test::context();
-  for (auto [shape, axis] : std::vector<std::pair<Shape, int>>{{{3, 4, 5}, 1}, {{6, 7}, 0}, {{2, 11}, 1}, {{300, 2, 9}, -1}, {{3, 5, 12}, 1}}) {
-    // (inner 12: four lines per invocation through vec4s)
+  for (auto [shape, axis] : std::vector<std::pair<Shape, int>>{{{3, 4, 5}, 1}, {{6, 7}, 0}, {{2, 11}, 1}, {{300, 2, 9}, -1}, {{3, 5, 12}, 1},
+                                                                           {{3, 17}, 1}, {{2, 20, 8}, 1}}) {
+    // (inner 12 and 8: four lines per invocation through vec4s; axes of 17 and 20: a loop of any
+    // length, the others unrolled)
     auto x = test::random_values(size_t(shape_numel(shape)), 9, -30, 30), gy = test::random_values(x.size(), 10);
     x[0] = 1e4f;  // stays finite: the maximum is subtracted first
     Tensor X = Tensor::from(ctx, shape, x), Y = Tensor::empty(ctx, shape), GY = Tensor::from(ctx, shape, gy), GX = Tensor::empty(ctx, shape);
@@ -321,6 +323,9 @@ TEST_CASE("Bandwidth-bound kernels refuse bad shapes before recording", "[kernel
   CHECK_THROWS_WITH(activation_forward(rec, Act::Relu, a, b, 0), Catch::Contains("relu: shapes 2x3x4x4 and 2x3x4x5 differ in size"));
   CHECK_THROWS_WITH(MaxPool(ctx, {1, 1, 2, 2}, {1, 3, 3}), Catch::Contains("maxpool2d: kernel 3 larger than the padded input 1x1x2x2"));
   CHECK_THROWS_WITH(MaxPool(ctx, {1, 1, 0, 2}, {1, 2, 2}), Catch::Contains("maxpool2d: zero-sized input"));
+  const uint32_t max_channels = ctx.profile().max_workgroup_count[1];  // the apply pass's grid: a channel per row
+  CHECK_THROWS_WITH(BatchNorm(ctx, {1, int64_t(max_channels) + 1, 1}), Catch::Contains("batchnorm: input 1x" + std::to_string(max_channels + 1) +
+                                                                                       "x1 needs more workgroups than this device allows"));
   BatchNorm bn(ctx, {2, 3, 4, 4});
   CHECK_THROWS_WITH(bn.forward(rec, a, Tensor::empty(ctx, {4}), c3, c3, c3, a, true),
                     Catch::Contains("batchnorm forward: weight is 4, expected 3 for input 2x3x4x4"));
