@@ -21,7 +21,6 @@ BatchNorm::BatchNorm(Context& ctx, const Shape& input, Act act, float act_param,
   if ((spatial + kApplyLocal - 1) / kApplyLocal > limits[0] || input[1] > limits[1] || input[0] > limits[2])
     fail("batchnorm", "input " + shape_string(input) + " needs more workgroups than this device allows");
   stats_ = Tensor::empty(ctx, {7, input[1]});
-  if (act != Act::Identity) g_ = Tensor::empty(ctx, input);
 }
 
 void BatchNorm::check(const char* pass, const char* what, const Tensor& t, const Shape& want) const {
@@ -68,7 +67,7 @@ void BatchNorm::forward(Recorder& rec, const Tensor& x, const Tensor& gamma, con
   }
   stats(rec, training ? 0 : 1, gamma, beta, running_mean, running_var, Tensor(), Tensor(), 0.0f);
   trained_ = training;
-  apply(rec, false, x, x, y);
+  apply(rec, false, x, x, y, x);
 }
 
 void BatchNorm::backward(Recorder& rec, const Tensor& x, const Tensor& y, const Tensor& gy, const Tensor& gx, const Tensor& dgamma,
@@ -80,36 +79,39 @@ void BatchNorm::backward(Recorder& rec, const Tensor& x, const Tensor& y, const 
   check("backward", "weight gradient", dgamma, c);
   check("backward", "bias gradient", dbeta, c);
   if (act_ != Act::Identity) check("backward", "output", y, shape_);
-  const Tensor& g = act_ == Act::Identity ? gy : g_;
-  if (act_ != Act::Identity) activation_backward(rec, act_, y, gy, g_, act_param_);
+  // The activation's backward is fused into both passes over gy (its output y read beside).
   Tensor s0 = stats_.slice(5, 6).reshape(c), s1 = stats_.slice(6, 7).reshape(c), mean = stats_.slice(0, 1).reshape(c);
-  channel_dot(rec, x.reshape({shape_[0], shape_[1], -1}), g.reshape({shape_[0], shape_[1], -1}), mean, s0, s1, 1.0f);
+  const Shape ncs{shape_[0], shape_[1], -1};
+  channel_dot(rec, x.reshape(ncs), gy.reshape(ncs), mean, s0, s1, 1.0f, act_, act_ == Act::Identity ? Tensor() : y.reshape(ncs), act_param_);
   stats(rec, 2, Tensor(), Tensor(), Tensor(), Tensor(), dgamma, dbeta, accumulate ? 1.0f : 0.0f);
-  apply(rec, true, x, g, gx);
+  apply(rec, true, x, gy, gx, act_ == Act::Identity ? x : y);
 }
 
-void BatchNorm::apply(Recorder& rec, bool backward, const Tensor& x, const Tensor& g, const Tensor& out) const {
+void BatchNorm::apply(Recorder& rec, bool backward, const Tensor& x, const Tensor& g, const Tensor& out, const Tensor& y) const {
   Context& ctx = rec.context();
   AlignedArg ax = aligned_arg(x, Access::Read), as = aligned_arg(stats_, Access::Read), ag = aligned_arg(g, Access::Read);
   AlignedArg ao = aligned_arg(out, Access::Write);
   const int64_t spatial = shape_numel(shape_) / (shape_[0] * channels());
   AlignedArg tx = texel_arg(x), tg = texel_arg(g), ts = texel_arg(stats_, BindingKind::TexelScalar);
-  const bool v4 = vec4_fits(spatial, {tx, tg, ao});
+  AlignedArg ay = aligned_arg(y, Access::Read), ty = texel_arg(y);
+  const bool v4 = vec4_fits(spatial, {tx, tg, ty, ao});
   const int32_t w = v4 ? 4 : 1;
   struct {
     int32_t spatial, channels;
     float param, n;
-    int32_t x_off, st_off, g_off, o_off, st1_off;
+    int32_t x_off, st_off, g_off, o_off, st1_off, y_off;
   } p{int32_t(spatial / w), int32_t(channels()), act_param_, float(shape_numel(shape_) / channels()),
-      int32_t(v4 ? tx.offset : ax.offset) / w, int32_t(as.offset), int32_t(v4 ? tg.offset : ag.offset) / w, int32_t(ao.offset) / w, int32_t(ts.offset)};
+      int32_t(v4 ? tx.offset : ax.offset) / w, int32_t(as.offset), int32_t(v4 ? tg.offset : ag.offset) / w, int32_t(ao.offset) / w, int32_t(ts.offset),
+      int32_t(v4 ? ty.offset : ay.offset) / w};
   // x: positions in a plane; y: channels; z: samples (the constructor checked that these fit).
   const uint32_t gx = uint32_t((p.spatial + kApplyLocal - 1) / kApplyLocal), gy = uint32_t(channels()), gz = uint32_t(shape_[0]);
-  const std::string name = std::string("batchnorm_") + (backward ? (trained_ ? "backward_train" : "backward_eval")
-                                                                 : std::string(act_name(act_)) + "_forward") + (v4 ? "_vec4" : "");
+  const std::string name = std::string("batchnorm_") + act_name(act_) +
+                           (backward ? (trained_ ? "_backward_train" : "_backward_eval") : "_forward") + (v4 ? "_vec4" : "");
   rec.dispatch(pipeline(ctx, "batchnorm_apply", name,
-                        {BindingKind::Storage, BindingKind::Storage, BindingKind::Storage, BindingKind::Storage, BindingKind::Texel, BindingKind::Texel, BindingKind::TexelScalar},
-                        {kApplyLocal, backward ? 0u : uint32_t(act_), backward ? 1u : 0u, trained_ ? 1u : 0u, v4 ? 1u : 0u}, sizeof p),
-               {ax.arg, as.arg, ag.arg, ao.arg, tx.arg, tg.arg, ts.arg}, p, gx, gy, gz);
+                        {BindingKind::Storage, BindingKind::Storage, BindingKind::Storage, BindingKind::Storage, BindingKind::Texel, BindingKind::Texel, BindingKind::TexelScalar,
+                         BindingKind::Storage, BindingKind::Texel},
+                        {kApplyLocal, uint32_t(act_), backward ? 1u : 0u, trained_ ? 1u : 0u, v4 ? 1u : 0u}, sizeof p),
+               {ax.arg, as.arg, ag.arg, ao.arg, tx.arg, tg.arg, ts.arg, ay.arg, ty.arg}, p, gx, gy, gz);
 }
 
 }  // namespace nvs::kernels

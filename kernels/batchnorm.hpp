@@ -27,8 +27,9 @@ class BatchNorm {
 
  private:
   void check(const char* pass, const char* what, const Tensor& t, const Shape& want) const;
-  // y = act(x scale + shift), or gx from g (the gradient behind the activation).
-  void apply(Recorder& rec, bool backward, const Tensor& x, const Tensor& g, const Tensor& out) const;
+  // y = act(x scale + shift), or gx from g, the gradient at the activation's output y (read
+  // only backward with an activation).
+  void apply(Recorder& rec, bool backward, const Tensor& x, const Tensor& g, const Tensor& out, const Tensor& y) const;
   void stats(Recorder& rec, int mode, const Tensor& gamma, const Tensor& beta, const Tensor& rm, const Tensor& rv,
              const Tensor& dgamma, const Tensor& dbeta, float accumulate);
   Shape shape_;
@@ -36,7 +37,6 @@ class BatchNorm {
   float act_param_, eps_, momentum_;
   bool trained_ = true;   // mode of the last forward
   Tensor stats_;          // mean, var, invstd, scale, shift, s0, s1: C each
-  Tensor g_;              // the gradient behind the activation, when there is one
 };
 
 }  // namespace nvs::kernels

@@ -4,6 +4,7 @@
 // stacked rows (split-K partials).
 #include "engine/recorder.hpp"
 #include "engine/tensor.hpp"
+#include "kernels/activation.hpp"
 
 namespace nvs::kernels {
 
@@ -11,9 +12,10 @@ namespace nvs::kernels {
 void channel_sum(Recorder& rec, const Tensor& x, const Tensor& out, float beta = 0.0f, float scale = 1.0f);
 // mean[c] and biased var[c] over n, s of x[n][c][s], in one pass over x.
 void channel_moments(Recorder& rec, const Tensor& x, const Tensor& mean, const Tensor& var);
-// s0[c] = scale * sum dy, s1[c] = scale * sum dy (x - mean[c]) (batch-norm backward).
+// s0[c] = scale * sum g, s1[c] = scale * sum g (x - mean[c]) (batch-norm backward), where g = dy,
+// or with `act` g = dy act'(y) for y the saved output of that activation (its backward fused).
 void channel_dot(Recorder& rec, const Tensor& x, const Tensor& dy, const Tensor& mean, const Tensor& s0, const Tensor& s1,
-                 float scale);
+                 float scale, Act act = Act::Identity, const Tensor& y = Tensor(), float act_param = 0.0f);
 // dst[i] = sum over r < rows of src[r * n + i] + beta * dst[i], n = dst.numel().
 void sum_rows(Recorder& rec, const Tensor& src, const Tensor& dst, int64_t rows, float beta = 0.0f);
 

@@ -3,8 +3,9 @@
 // Batch-norm application fused with the activation that follows it, one pass:
 //   forward:  y = act(x scale[c] + shift[c])
 //   backward: gx = scale[c] (g - TRAIN (s0[c] + (x - mean[c]) invstd[c]^2 s1[c]) / n), with g
-//             the gradient at the batch norm's output (the activation's backward already
-//             applied: s0, s1 are sums of it). N x C x S tensors; stats as in batchnorm_stats.comp.
+//             the gradient at the batch norm's output: gy act'(y) for y the activation's saved
+//             output (s0, s1 are sums of that g). N x C x S tensors; stats as in
+//             batchnorm_stats.comp.
 #include "common.glsl"
 #include "activation.glsl"
 layout(local_size_x_id = 0) in;
@@ -22,10 +23,12 @@ layout(binding = 3) writeonly buffer Out4 { vec4 o4[]; };
 layout(binding = 4) uniform samplerBuffer x4;
 layout(binding = 5) uniform samplerBuffer g4;
 layout(binding = 6) uniform samplerBuffer st1;  // the stats as R32F texels
+layout(binding = 7) readonly buffer Y { float y[]; };  // backward with ACT: the activation's output
+layout(binding = 8) uniform samplerBuffer y4;
 layout(push_constant) uniform Push {
   int spatial, channels;  // spatial in vec4s when VEC4
   float param, n;
-  int x_off, st_off, g_off, o_off, st1_off;  // x, g and o in vec4s when VEC4 (x and g then in their texel views)
+  int x_off, st_off, g_off, o_off, st1_off, y_off;  // y like x  // x, g and o in vec4s when VEC4 (x and g then in their texel views)
 } p;
 
 // Workgroups (x, y + z * gl_NumWorkGroups.y) run over the positions of plane (n, c): c is the
@@ -42,6 +45,10 @@ void main() {
     [[unroll]] for (int j = 0; j < 4; ++j) r[j] = act(ACT, lin[j], p.param);
   } else {
     vec4 g = VEC4 ? texelFetch(g4, p.g_off + i) : vec4(g_in[p.g_off + i]);
+    if (ACT != 0) {
+      const vec4 yv = VEC4 ? texelFetch(y4, p.y_off + i) : vec4(y[p.y_off + i]);
+      [[unroll]] for (int j = 0; j < 4; ++j) g[j] *= act_grad(ACT, yv[j], p.param);
+    }
     if (TRAIN) {
       const float invstd = texelFetch(st1, s + 2 * C).x;
       g -= (texelFetch(st1, s + 5 * C).x + (xv - texelFetch(st1, s).x) * invstd * invstd * texelFetch(st1, s + 6 * C).x) / p.n;

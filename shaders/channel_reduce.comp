@@ -6,25 +6,32 @@
 //   MODE 1: s0[c] = mean, s1[c] = biased variance       (batch-norm statistics, one pass)
 //           from sums of a - a0 and (a - a0)^2, a0 the channel's first element: shifted sums
 //           stay accurate when the mean is large against the spread. `scale` is 1 / count.
-//   MODE 2: s0[c] = sum b, s1[c] = sum b (a - mean[c]) (batch-norm backward: a = x, b = dy)
+//   MODE 2: s0[c] = sum b, s1[c] = sum b (a - mean[c]) (batch-norm backward: a = x, b = dy),
+//           where with ACT b is first multiplied by act'(y) (activation.glsl; y the saved
+//           output of the activation that followed the batch norm): its backward fused in.
 // Each result is scaled by `scale` and added to beta times what is there.
 #include "common.glsl"
+#include "activation.glsl"
 layout(local_size_x_id = 0) in;
 layout(constant_id = 1) const int MODE = 0;
 // VEC4: a and b read through RGBA32F texel views (when kernels::vec4_fits() for the spatial
 // size); a4_off and b4_off are their offsets there, in floats.
 layout(constant_id = 2) const bool VEC4 = false;
+layout(constant_id = 3) const int ACT = 0;
 layout(binding = 0) readonly buffer A { float a[]; };
 layout(binding = 1) readonly buffer B { float b[]; };
 layout(binding = 5) uniform samplerBuffer a4;
 layout(binding = 6) uniform samplerBuffer b4;
+layout(binding = 7) readonly buffer Y { float y[]; };
+layout(binding = 8) uniform samplerBuffer y4;
 layout(binding = 2) readonly buffer Mean { float mean[]; };
 layout(binding = 3) buffer S0 { float s0[]; };
 layout(binding = 4) buffer S1 { float s1[]; };
 layout(push_constant) uniform Push {
   int batch, channels, spatial;
   float scale, beta;
-  int a_off, b_off, mean_off, s0_off, s1_off, a4_off, b4_off;
+  int a_off, b_off, mean_off, s0_off, s1_off, a4_off, b4_off, y_off, y4_off;
+  float param;  // the activation's
 } p;
 const int L = int(gl_WorkGroupSize.x);
 shared vec2 partial[L];
@@ -44,7 +51,11 @@ void main() {
         acc1 += (av - m) * (av - m);
       }
       else {
-        const vec4 bv = VEC4 ? texelFetch(b4, p.b4_off / 4 + base + s) : vec4(b[p.b_off + base + s], 0, 0, 0);
+        vec4 bv = VEC4 ? texelFetch(b4, p.b4_off / 4 + base + s) : vec4(b[p.b_off + base + s], 0, 0, 0);
+        if (ACT != 0) {
+          const vec4 yv = VEC4 ? texelFetch(y4, p.y4_off / 4 + base + s) : vec4(y[p.y_off + base + s]);
+          [[unroll]] for (int j = 0; j < 4; ++j) bv[j] *= act_grad(ACT, yv[j], p.param);
+        }
         acc0 += bv;
         acc1 += bv * (av - m);
       }
