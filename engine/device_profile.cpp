@@ -61,6 +61,8 @@ DeviceProfile read_device_profile(VkPhysicalDevice pd, uint32_t index) {
   p.device_id = props.properties.deviceID;
   std::memcpy(p.pipeline_cache_uuid.data(), props.properties.pipelineCacheUUID, VK_UUID_SIZE);
   p.subgroup_size = subgroup.subgroupSize;
+  p.subgroup_arithmetic = (subgroup.supportedStages & VK_SHADER_STAGE_COMPUTE_BIT) &&
+                          (subgroup.supportedOperations & VK_SUBGROUP_FEATURE_ARITHMETIC_BIT);
   p.max_storage_buffer_range = lim.maxStorageBufferRange;
   p.max_texel_buffer_elements = lim.maxTexelBufferElements;
   p.min_storage_offset_alignment = lim.minStorageBufferOffsetAlignment;
@@ -108,6 +110,7 @@ DeviceProfile read_device_profile(VkPhysicalDevice pd, uint32_t index) {
 
 std::string missing_requirement(const DeviceProfile& p, const Requirements& r) {
   if (!p.compute_graphics_queue) return "a queue family with both compute and graphics";
+  if (!p.subgroup_arithmetic) return "subgroup arithmetic in compute shaders";
   if (p.api_version < r.min_api_version) return "Vulkan " + api_version_string(r.min_api_version) + " (it has " + api_version_string(p.api_version) + ")";
   if (r.fp16 && !p.fp16) return "shaderFloat16";
   if (r.int8 && !p.int8) return "shaderInt8";

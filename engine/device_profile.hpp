@@ -39,6 +39,9 @@ struct DeviceProfile {
   bool uma = false;               // device-local memory the host can map: no staging copies
   uint64_t device_local_bytes = 0;
   bool compute_graphics_queue = false;  // a queue family with compute and graphics
+  // Subgroup arithmetic (subgroupAdd ...) in compute shaders: the reductions sum within a
+  // subgroup before their one barrier (a tree of barriers cost llvmpipe more than the sums).
+  bool subgroup_arithmetic = false;
 };
 
 DeviceProfile read_device_profile(VkPhysicalDevice pd, uint32_t index);

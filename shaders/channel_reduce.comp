@@ -10,6 +10,7 @@
 //           where with ACT b is first multiplied by act'(y) (activation.glsl; y the saved
 //           output of the activation that followed the batch norm): its backward fused in.
 // Each result is scaled by `scale` and added to beta times what is there.
+#extension GL_KHR_shader_subgroup_arithmetic : require
 #include "common.glsl"
 #include "activation.glsl"
 layout(local_size_x_id = 0) in;
@@ -34,7 +35,7 @@ layout(push_constant) uniform Push {
   float param;  // the activation's
 } p;
 const int L = int(gl_WorkGroupSize.x);
-shared vec2 partial[L];
+shared vec2 partial[L];  // per subgroup
 
 void main() {
   const int c = int(gl_WorkGroupID.x), lane = int(gl_LocalInvocationID.x);
@@ -61,15 +62,14 @@ void main() {
       }
     }
   }
-  const vec2 acc = vec2(dot(acc0, vec4(1)), dot(acc1, vec4(1)));
-  partial[lane] = acc;
+  // Summed within each subgroup, then across subgroups by lane 0 in their order: one barrier.
+  const vec2 acc = subgroupAdd(vec2(dot(acc0, vec4(1)), dot(acc1, vec4(1))));
+  if (subgroupElect()) partial[gl_SubgroupID] = acc;
   barrier();
-  for (int w = L / 2; w > 0; w /= 2) {
-    if (lane < w) partial[lane] += partial[lane + w];
-    barrier();
-  }
   if (lane == 0) {
-    const vec2 t = partial[0] * p.scale;
+    vec2 total = vec2(0);
+    for (int sg = 0; sg < int(gl_NumSubgroups); ++sg) total += partial[sg];
+    const vec2 t = total * p.scale;
     if (MODE == 1) {  // t = (E[a - a0], E[(a - a0)^2])
       s0[p.s0_off + c] = m + t.x;
       s1[p.s1_off + c] = max(t.y - t.x * t.x, 0.0);

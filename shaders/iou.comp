@@ -1,6 +1,7 @@
 #version 450
 #extension GL_GOOGLE_include_directive : require
 #extension GL_EXT_control_flow_attributes : require
+#extension GL_KHR_shader_subgroup_arithmetic : require
 // IoU counts for evaluation, one workgroup per sample and up to 8 thresholds at once: a voxel
 // is predicted at threshold th when pred >= th (as Pix2Vox), occupied when target > 0.5.
 // inter[b][j] and uni[b][j] are counts (exact in float up to 2^24 voxels).
@@ -17,7 +18,7 @@ layout(binding = 3) uniform samplerBuffer pred4;
 layout(binding = 4) uniform samplerBuffer target4;
 layout(push_constant) uniform Push { int N; int pred_off, target_off, counts_off; float th[8]; } p;  // N and the pred, target offsets in vec4s when VEC4
 const int L = int(gl_WorkGroupSize.x);
-shared uint partial[L][2 * T];
+shared uint partial[L][2 * T];  // per subgroup
 
 void main() {
   const int b = int(gl_WorkGroupID.x), lane = int(gl_LocalInvocationID.x);
@@ -35,20 +36,18 @@ void main() {
       uni[j] += uvec4(on) | uvec4(occ);
     }
   }
+  // Summed within each subgroup, then across subgroups by lane 0 in their order: one barrier.
   [[unroll]] for (int j = 0; j < T; ++j) {
     const uvec4 i4 = inter[j] * counted, u4 = uni[j] * counted;
-    partial[lane][j] = i4.x + i4.y + i4.z + i4.w;
-    partial[lane][T + j] = u4.x + u4.y + u4.z + u4.w;
+    const uint i = subgroupAdd(i4.x + i4.y + i4.z + i4.w), u = subgroupAdd(u4.x + u4.y + u4.z + u4.w);
+    if (subgroupElect()) partial[gl_SubgroupID][j] = i, partial[gl_SubgroupID][T + j] = u;
   }
   barrier();
-  for (int w = L / 2; w > 0; w /= 2) {
-    if (lane < w)
-      [[unroll]] for (int j = 0; j < 2 * T; ++j) partial[lane][j] += partial[lane + w][j];
-    barrier();
-  }
   if (lane == 0)
     [[unroll]] for (int j = 0; j < T; ++j) {
-      counts[p.counts_off + (b * 2) * T + j] = float(partial[0][j]);
-      counts[p.counts_off + (b * 2 + 1) * T + j] = float(partial[0][T + j]);
+      uint i = 0, u = 0;
+      for (int sg = 0; sg < int(gl_NumSubgroups); ++sg) i += partial[sg][j], u += partial[sg][T + j];
+      counts[p.counts_off + (b * 2) * T + j] = float(i);
+      counts[p.counts_off + (b * 2 + 1) * T + j] = float(u);
     }
 }

@@ -9,6 +9,7 @@
 //          dL/dp[k] = sum_n V[b][k][n] dL/dr[b][n], each summed over the lanes in a fixed order.
 //   MODE 1, one invocation per output: loss = the sum of every chunk's, dp[b][k] = the sum of
 //          sample b's chunks' (in chunk order: the same result on every run).
+#extension GL_KHR_shader_subgroup_arithmetic : require
 #include "common.glsl"
 layout(local_size_x_id = 0) in;
 layout(constant_id = 1) const int MODE = 0;
@@ -38,7 +39,7 @@ layout(push_constant) uniform Push {
 } p;
 const int L = int(gl_WorkGroupSize.x);
 const int W = 1 + K;  // partial sums per chunk
-shared float partial[L][W];
+shared float partial[L][W];  // per subgroup
 
 vec4 load_v(int i) { return VEC4 ? texelFetch(v4, p.v_off + i) : vec4(v[p.v_off + i]); }
 vec4 load_t(int i) { return VEC4 ? texelFetch(t4, p.t_off + i) : vec4(t[p.t_off + i]); }
@@ -77,15 +78,17 @@ void chunk_sums() {
       }
     }
   }
-  [[unroll]] for (int j = 0; j < W; ++j) partial[lane][j] = acc[j];
+  // Summed within each subgroup, then across subgroups by lane 0 in their order: one barrier.
+  [[unroll]] for (int j = 0; j < W; ++j) acc[j] = subgroupAdd(acc[j]);
+  if (subgroupElect())
+    [[unroll]] for (int j = 0; j < W; ++j) partial[gl_SubgroupID][j] = acc[j];
   barrier();
-  for (int w = L / 2; w > 0; w /= 2) {
-    if (lane < w)
-      [[unroll]] for (int j = 0; j < W; ++j) partial[lane][j] += partial[lane + w][j];
-    barrier();
-  }
   if (lane == 0)
-    [[unroll]] for (int j = 0; j < W; ++j) part[p.part_off + (b * p.chunks + g) * W + j] = partial[0][j] * (j == 0 ? p.inv_count : 1.0);
+    [[unroll]] for (int j = 0; j < W; ++j) {
+      float total = 0.0;
+      for (int sg = 0; sg < int(gl_NumSubgroups); ++sg) total += partial[sg][j];
+      part[p.part_off + (b * p.chunks + g) * W + j] = total * (j == 0 ? p.inv_count : 1.0);
+    }
 }
 
 void main() {

@@ -11,6 +11,7 @@ static DeviceProfile fake(uint32_t index, const char* name, DeviceType type) {
   p.type = type;
   p.api_version = VK_API_VERSION_1_3;
   p.compute_graphics_queue = true;
+  p.subgroup_arithmetic = true;
   return p;
 }
 
@@ -25,6 +26,7 @@ TEST_CASE("the lavapipe device is listed with its limits", "[engine][device]") {
     CHECK(p.subgroup_size >= 1);
     CHECK(p.max_texel_buffer_elements > 0);
     CHECK(p.compute_graphics_queue);
+    CHECK(p.subgroup_arithmetic);
     CHECK(!p.driver.empty());
   }
   CHECK(found);
@@ -53,6 +55,9 @@ TEST_CASE("an unknown device or a missing feature is one clear error", "[engine]
   coop.cooperative_matrix = true;
   CHECK_THROWS_WITH(choose_device(d, "0", coop), Catch::Contains("lacks a needed feature: VK_KHR_cooperative_matrix"));
   CHECK_THROWS_WITH(choose_device(d, "", coop), Catch::Contains("llvmpipe") && Catch::Contains("cooperative_matrix"));
+  d[0].subgroup_arithmetic = false;
+  CHECK_THROWS_WITH(check_requirements(d[0], {}), Catch::Contains("lacks a needed feature: subgroup arithmetic in compute shaders"));
+  d[0].subgroup_arithmetic = true;
   d[0].api_version = VK_API_VERSION_1_1;
   CHECK_THROWS_WITH(check_requirements(d[0], {}), Catch::Contains("Vulkan 1.2.0 (it has 1.1.0)"));
 }

@@ -17,6 +17,7 @@ static nlohmann::json to_json(const DeviceProfile& p, bool selected) {
           {"driver", p.driver},
           {"api_version", api_version_string(p.api_version)},
           {"subgroup_size", p.subgroup_size},
+          {"subgroup_arithmetic", p.subgroup_arithmetic},
           {"max_storage_buffer_range", p.max_storage_buffer_range},
           {"max_texel_buffer_elements", p.max_texel_buffer_elements},
           {"max_allocation_size", p.max_allocation_size},
@@ -51,8 +52,9 @@ void add_devices(CLI::App& app, Common& common) {
     for (auto& p : instance.profiles()) {
       std::printf("%s %u: %s (%s, %s)\n", p.index == chosen ? "*" : " ", p.index, p.name.c_str(), device_type_name(p.type),
                   p.driver.c_str());
-      std::printf("    Vulkan %s, subgroup %u, storage buffer range %.0f MiB, texel elements %llu, shared memory %u KiB\n",
-                  api_version_string(p.api_version).c_str(), p.subgroup_size, double(p.max_storage_buffer_range) / (1 << 20),
+      std::printf("    Vulkan %s, subgroup %u%s, storage buffer range %.0f MiB, texel elements %llu, shared memory %u KiB\n",
+                  api_version_string(p.api_version).c_str(), p.subgroup_size, p.subgroup_arithmetic ? " (arithmetic)" : " (no arithmetic)",
+                  double(p.max_storage_buffer_range) / (1 << 20),
                   static_cast<unsigned long long>(p.max_texel_buffer_elements), p.max_shared_memory / 1024);
       std::printf("    fp16 %s, int8 %s, cooperative matrix %s, push descriptors %s, %s memory %.1f GiB, timestamps %s\n",
                   p.fp16 ? "yes" : "no", p.int8 ? "yes" : "no", p.cooperative_matrix ? "yes" : "no",
