@@ -1,7 +1,5 @@
 #include "batchnorm.hpp"
 
-#include <algorithm>
-
 #include "dispatch.hpp"
 #include "reduce.hpp"
 
@@ -89,29 +87,29 @@ void BatchNorm::backward(Recorder& rec, const Tensor& x, const Tensor& y, const 
 
 void BatchNorm::apply(Recorder& rec, bool backward, const Tensor& x, const Tensor& g, const Tensor& out, const Tensor& y) const {
   Context& ctx = rec.context();
-  AlignedArg ax = aligned_arg(x, Access::Read), as = aligned_arg(stats_, Access::Read), ag = aligned_arg(g, Access::Read);
+  AlignedArg ax = aligned_arg(x, Access::Read), as = texel_arg(stats_, BindingKind::TexelScalar), ag = aligned_arg(g, Access::Read);
   AlignedArg ao = aligned_arg(out, Access::Write);
   const int64_t spatial = shape_numel(shape_) / (shape_[0] * channels());
-  AlignedArg tx = texel_arg(x), tg = texel_arg(g), ts = texel_arg(stats_, BindingKind::TexelScalar);
+  AlignedArg tx = texel_arg(x), tg = texel_arg(g);
   AlignedArg ay = aligned_arg(y, Access::Read), ty = texel_arg(y);
   const bool v4 = vec4_fits(spatial, {tx, tg, ty, ao});
   const int32_t w = v4 ? 4 : 1;
   struct {
     int32_t spatial, channels;
     float param, n;
-    int32_t x_off, st_off, g_off, o_off, st1_off, y_off;
+    int32_t x_off, st_off, g_off, o_off, y_off;
   } p{int32_t(spatial / w), int32_t(channels()), act_param_, float(shape_numel(shape_) / channels()),
-      int32_t(v4 ? tx.offset : ax.offset) / w, int32_t(as.offset), int32_t(v4 ? tg.offset : ag.offset) / w, int32_t(ao.offset) / w, int32_t(ts.offset),
+      int32_t(v4 ? tx.offset : ax.offset) / w, int32_t(as.offset), int32_t(v4 ? tg.offset : ag.offset) / w, int32_t(ao.offset) / w,
       int32_t(v4 ? ty.offset : ay.offset) / w};
   // x: positions in a plane; y: channels; z: samples (the constructor checked that these fit).
   const uint32_t gx = uint32_t((p.spatial + kApplyLocal - 1) / kApplyLocal), gy = uint32_t(channels()), gz = uint32_t(shape_[0]);
   const std::string name = std::string("batchnorm_") + act_name(act_) +
                            (backward ? (trained_ ? "_backward_train" : "_backward_eval") : "_forward") + (v4 ? "_vec4" : "");
   rec.dispatch(pipeline(ctx, "batchnorm_apply", name,
-                        {BindingKind::Storage, BindingKind::Storage, BindingKind::Storage, BindingKind::Storage, BindingKind::Texel, BindingKind::Texel, BindingKind::TexelScalar,
-                         BindingKind::Storage, BindingKind::Texel},
+                        {BindingKind::Storage, BindingKind::TexelScalar, BindingKind::Storage, BindingKind::Storage, BindingKind::Texel,
+                         BindingKind::Texel, BindingKind::Storage, BindingKind::Texel},
                         {kApplyLocal, uint32_t(act_), backward ? 1u : 0u, trained_ ? 1u : 0u, v4 ? 1u : 0u}, sizeof p),
-               {ax.arg, as.arg, ag.arg, ao.arg, tx.arg, tg.arg, ts.arg, ay.arg, ty.arg}, p, gx, gy, gz);
+               {ax.arg, as.arg, ag.arg, ao.arg, tx.arg, tg.arg, ay.arg, ty.arg}, p, gx, gy, gz);
 }
 
 }  // namespace nvs::kernels

@@ -16,32 +16,30 @@ layout(constant_id = 3) const bool TRAIN = true;
 // through a vec4 view (when kernels::vec4_fits() for the spatial size).
 layout(constant_id = 4) const bool VEC4 = false;
 layout(binding = 0) readonly buffer X { float x[]; };
-layout(binding = 1) readonly buffer Stats { float st[]; };
+layout(binding = 1) uniform samplerBuffer st;  // R32F texels: one fetch serves all lanes (storage loads go lane by lane)
 layout(binding = 2) readonly buffer G { float g_in[]; };  // backward
 layout(binding = 3) writeonly buffer Out { float o[]; };
 layout(binding = 3) writeonly buffer Out4 { vec4 o4[]; };
 layout(binding = 4) uniform samplerBuffer x4;
 layout(binding = 5) uniform samplerBuffer g4;
-layout(binding = 6) uniform samplerBuffer st1;  // the stats as R32F texels
-layout(binding = 7) readonly buffer Y { float y[]; };  // backward with ACT: the activation's output
-layout(binding = 8) uniform samplerBuffer y4;
+layout(binding = 6) readonly buffer Y { float y[]; };  // backward with ACT: the activation's output
+layout(binding = 7) uniform samplerBuffer y4;
 layout(push_constant) uniform Push {
   int spatial, channels;  // spatial in vec4s when VEC4
   float param, n;
-  int x_off, st_off, g_off, o_off, st1_off, y_off;  // y like x  // x, g and o in vec4s when VEC4 (x and g then in their texel views)
+  int x_off, st_off, g_off, o_off, y_off;  // x, g, o and y in vec4s when VEC4 (x, g and y then in their texel views)
 } p;
 
-// Workgroups (x, y + z * gl_NumWorkGroups.y) run over the positions of plane (n, c): c is the
-// same for the whole workgroup, so its coefficients are one load each, not one per lane, and
-// no index is divided per element.
+// Workgroups (x, c, n) run over the positions of plane (n, c): c is the same for the whole
+// workgroup, so its coefficients are one texel fetch each, and no index is divided.
 void main() {
   const int c = int(gl_WorkGroupID.y), plane = int(gl_WorkGroupID.z) * p.channels + c, at = int(gl_GlobalInvocationID.x);
   if (at >= p.spatial) return;
-  const int C = p.channels, s = p.st1_off + c, i = plane * p.spatial + at;
+  const int C = p.channels, s = p.st_off + c, i = plane * p.spatial + at;
   const vec4 xv = VEC4 ? texelFetch(x4, p.x_off + i) : vec4(x[p.x_off + i]);
   vec4 r;
   if (!BACKWARD) {
-    const vec4 lin = fma(xv, vec4(texelFetch(st1, s + 3 * C).x), vec4(texelFetch(st1, s + 4 * C).x));
+    const vec4 lin = fma(xv, vec4(texelFetch(st, s + 3 * C).x), vec4(texelFetch(st, s + 4 * C).x));
     [[unroll]] for (int j = 0; j < 4; ++j) r[j] = act(ACT, lin[j], p.param);
   } else {
     vec4 g = VEC4 ? texelFetch(g4, p.g_off + i) : vec4(g_in[p.g_off + i]);
@@ -50,10 +48,10 @@ void main() {
       [[unroll]] for (int j = 0; j < 4; ++j) g[j] *= act_grad(ACT, yv[j], p.param);
     }
     if (TRAIN) {
-      const float invstd = texelFetch(st1, s + 2 * C).x;
-      g -= (texelFetch(st1, s + 5 * C).x + (xv - texelFetch(st1, s).x) * invstd * invstd * texelFetch(st1, s + 6 * C).x) / p.n;
+      const float invstd = texelFetch(st, s + 2 * C).x;
+      g -= (texelFetch(st, s + 5 * C).x + (xv - texelFetch(st, s).x) * invstd * invstd * texelFetch(st, s + 6 * C).x) / p.n;
     }
-    r = texelFetch(st1, s + 3 * C).x * g;
+    r = texelFetch(st, s + 3 * C).x * g;
   }
   if (VEC4) o4[p.o_off + i] = r;
   else o[p.o_off + i] = r.x;
