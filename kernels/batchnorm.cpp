@@ -13,7 +13,8 @@ BatchNorm::BatchNorm(Context& ctx, const Shape& input, Act act, float act_param,
   for (int64_t v : input)
     if (v <= 0) fail("batchnorm", "zero-sized input " + shape_string(input));
   if (act == Act::Clamp01 || act == Act::Sigmoid) fail("batchnorm", std::string("cannot fuse ") + act_name(act));
-  // The apply pass runs kApplyLocal positions of a plane per workgroup along x (apply()).
+  // The apply pass's grid: kApplyLocal positions of a plane per workgroup along x, channels
+  // along y, samples along z (apply()).
   const auto& limits = ctx.profile().max_workgroup_count;
   const int64_t spatial = shape_numel(input) / (input[0] * input[1]);
   if ((spatial + kApplyLocal - 1) / kApplyLocal > limits[0] || input[1] > limits[1] || input[0] > limits[2])

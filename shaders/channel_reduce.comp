@@ -35,7 +35,7 @@ layout(push_constant) uniform Push {
   float param;  // the activation's
 } p;
 const int L = int(gl_WorkGroupSize.x);
-shared vec2 partial[L];  // per subgroup
+shared float partial[L][2];  // per subgroup (WORKGROUP_SUM)
 
 void main() {
   const int c = int(gl_WorkGroupID.x), lane = int(gl_LocalInvocationID.x);
@@ -62,14 +62,10 @@ void main() {
       }
     }
   }
-  // Summed within each subgroup, then across subgroups by lane 0 in their order: one barrier.
-  const vec2 acc = subgroupAdd(vec2(dot(acc0, vec4(1)), dot(acc1, vec4(1))));
-  if (subgroupElect()) partial[gl_SubgroupID] = acc;
-  barrier();
+  float sums[2] = float[2](dot(acc0, vec4(1)), dot(acc1, vec4(1)));
+  WORKGROUP_SUM(sums, 2, partial);
   if (lane == 0) {
-    vec2 total = vec2(0);
-    for (int sg = 0; sg < int(gl_NumSubgroups); ++sg) total += partial[sg];
-    const vec2 t = total * p.scale;
+    const vec2 t = vec2(sums[0], sums[1]) * p.scale;
     if (MODE == 1) {  // t = (E[a - a0], E[(a - a0)^2])
       s0[p.s0_off + c] = m + t.x;
       s1[p.s1_off + c] = max(t.y - t.x * t.x, 0.0);

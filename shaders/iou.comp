@@ -1,6 +1,5 @@
 #version 450
 #extension GL_GOOGLE_include_directive : require
-#extension GL_EXT_control_flow_attributes : require
 #extension GL_KHR_shader_subgroup_arithmetic : require
 // IoU counts for evaluation, one workgroup per sample and up to 8 thresholds at once: a voxel
 // is predicted at threshold th when pred >= th (as Pix2Vox), occupied when target > 0.5.
@@ -8,6 +7,7 @@
 // T, the number of thresholds, is specialised so that the per-threshold counters stay in
 // registers (a runtime bound makes llvmpipe index them in memory); VEC4 reads four voxels per
 // lane through RGBA32F texel views of the same buffers (when kernels::vec4_fits()).
+#include "common.glsl"
 layout(local_size_x_id = 0) in;
 layout(constant_id = 1) const int T = 1;
 layout(constant_id = 2) const bool VEC4 = false;
@@ -18,7 +18,7 @@ layout(binding = 3) uniform samplerBuffer pred4;
 layout(binding = 4) uniform samplerBuffer target4;
 layout(push_constant) uniform Push { int N; int pred_off, target_off, counts_off; float th[8]; } p;  // N and the pred, target offsets in vec4s when VEC4
 const int L = int(gl_WorkGroupSize.x);
-shared uint partial[L][2 * T];  // per subgroup
+shared uint partial[L][2 * T];  // per subgroup (WORKGROUP_SUM)
 
 void main() {
   const int b = int(gl_WorkGroupID.x), lane = int(gl_LocalInvocationID.x);
@@ -36,18 +36,16 @@ void main() {
       uni[j] += uvec4(on) | uvec4(occ);
     }
   }
-  // Summed within each subgroup, then across subgroups by lane 0 in their order: one barrier.
+  uint sums[2 * T];  // intersections, then unions
   [[unroll]] for (int j = 0; j < T; ++j) {
     const uvec4 i4 = inter[j] * counted, u4 = uni[j] * counted;
-    const uint i = subgroupAdd(i4.x + i4.y + i4.z + i4.w), u = subgroupAdd(u4.x + u4.y + u4.z + u4.w);
-    if (subgroupElect()) partial[gl_SubgroupID][j] = i, partial[gl_SubgroupID][T + j] = u;
+    sums[j] = i4.x + i4.y + i4.z + i4.w;
+    sums[T + j] = u4.x + u4.y + u4.z + u4.w;
   }
-  barrier();
+  WORKGROUP_SUM(sums, 2 * T, partial);
   if (lane == 0)
     [[unroll]] for (int j = 0; j < T; ++j) {
-      uint i = 0, u = 0;
-      for (int sg = 0; sg < int(gl_NumSubgroups); ++sg) i += partial[sg][j], u += partial[sg][T + j];
-      counts[p.counts_off + (b * 2) * T + j] = float(i);
-      counts[p.counts_off + (b * 2 + 1) * T + j] = float(u);
+      counts[p.counts_off + (b * 2) * T + j] = float(sums[j]);
+      counts[p.counts_off + (b * 2 + 1) * T + j] = float(sums[T + j]);
     }
 }

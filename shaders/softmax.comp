@@ -11,8 +11,9 @@ layout(constant_id = 1) const bool BACKWARD = false;
 // `inner` and the offsets are then in vec4s (a's and g's in their texel views).
 layout(constant_id = 2) const bool VEC4 = false;
 // LEN: the axis length when it is small (kernels/softmax.cpp), 0 for any length. With the trip
-// counts known the loops unroll and the compiler reads each element once and takes its exp
-// once, though the code below reads it in every loop.
+// counts known the loops unroll, and the compiler can keep each element's load and exp from
+// the first loop that needs them though the code reads them in every loop (2.2-2.5x faster on
+// lavapipe, bench/RESULTS.md).
 layout(constant_id = 3) const int LEN = 0;
 layout(binding = 0) readonly buffer A { float a[]; };   // forward: x; backward: y
 layout(binding = 1) readonly buffer G { float g[]; };   // backward: gy

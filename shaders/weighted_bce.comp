@@ -39,7 +39,7 @@ layout(push_constant) uniform Push {
 } p;
 const int L = int(gl_WorkGroupSize.x);
 const int W = 1 + K;  // partial sums per chunk
-shared float partial[L][W];  // per subgroup
+shared float partial[L][W];  // per subgroup (WORKGROUP_SUM)
 
 vec4 load_v(int i) { return VEC4 ? texelFetch(v4, p.v_off + i) : vec4(v[p.v_off + i]); }
 vec4 load_t(int i) { return VEC4 ? texelFetch(t4, p.t_off + i) : vec4(t[p.t_off + i]); }
@@ -78,17 +78,9 @@ void chunk_sums() {
       }
     }
   }
-  // Summed within each subgroup, then across subgroups by lane 0 in their order: one barrier.
-  [[unroll]] for (int j = 0; j < W; ++j) acc[j] = subgroupAdd(acc[j]);
-  if (subgroupElect())
-    [[unroll]] for (int j = 0; j < W; ++j) partial[gl_SubgroupID][j] = acc[j];
-  barrier();
+  WORKGROUP_SUM(acc, W, partial);
   if (lane == 0)
-    [[unroll]] for (int j = 0; j < W; ++j) {
-      float total = 0.0;
-      for (int sg = 0; sg < int(gl_NumSubgroups); ++sg) total += partial[sg][j];
-      part[p.part_off + (b * p.chunks + g) * W + j] = total * (j == 0 ? p.inv_count : 1.0);
-    }
+    [[unroll]] for (int j = 0; j < W; ++j) part[p.part_off + (b * p.chunks + g) * W + j] = acc[j] * (j == 0 ? p.inv_count : 1.0);
 }
 
 void main() {
