@@ -93,17 +93,19 @@ void BatchNorm::apply(Recorder& rec, bool backward, const Tensor& x, const Tenso
   const int64_t spatial = shape_numel(shape_) / (shape_[0] * channels());
   AlignedArg tx = texel_arg(x), tg = texel_arg(g);
   AlignedArg ay = aligned_arg(y, Access::Read), ty = texel_arg(y);
-  const bool v4 = vec4_fits(spatial, {tx, tg, ty, ao});
+  const bool v4 = vec4_fits(0, {tx, tg, ty, ao});  // the shader masks the texels planes share
   const int32_t w = v4 ? 4 : 1;
   struct {
     int32_t spatial, channels;
     float param, n;
     int32_t x_off, st_off, g_off, o_off, y_off;
-  } p{int32_t(spatial / w), int32_t(channels()), act_param_, float(shape_numel(shape_) / channels()),
+  } p{int32_t(spatial), int32_t(channels()), act_param_, float(shape_numel(shape_) / channels()),
       int32_t(v4 ? tx.offset : ax.offset) / w, int32_t(as.offset), int32_t(v4 ? tg.offset : ag.offset) / w, int32_t(ao.offset) / w,
       int32_t(v4 ? ty.offset : ay.offset) / w};
-  // x: positions in a plane; y: channels; z: samples (the constructor checked that these fit).
-  const uint32_t gx = uint32_t((p.spatial + kApplyLocal - 1) / kApplyLocal), gy = uint32_t(channels()), gz = uint32_t(shape_[0]);
+  // x: the texels (elements) of a plane, as many as the plane that straddles the most; y:
+  // channels; z: samples (the constructor checked that these fit).
+  const int64_t per_plane = !v4 ? spatial : spatial % 4 ? (spatial + 6) / 4 : spatial / 4;
+  const uint32_t gx = uint32_t((per_plane + kApplyLocal - 1) / kApplyLocal), gy = uint32_t(channels()), gz = uint32_t(shape_[0]);
   const std::string name = std::string("batchnorm_") + act_name(act_) +
                            (backward ? (trained_ ? "_backward_train" : "_backward_eval") : "_forward") + (v4 ? "_vec4" : "");
   rec.dispatch(pipeline(ctx, "batchnorm_apply", name,

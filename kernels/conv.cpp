@@ -337,6 +337,7 @@ void Conv::Impl::finish(Pass& pass, Layout& b_layout) {
 void Conv::Impl::regrid(Recorder& rec, const Layout& l, const Tensor& src, const Tensor& dst) const {
   AlignedArg s = aligned_arg(src, Access::Read), d = aligned_arg(dst, Access::Write);
   AlignedArg st = texel_arg(src, BindingKind::TexelScalar);
+  if (l.interleave && d.offset % 4) fail(spec.describe(), "an interleaved layout must start on a vec4");  // written as vec4s
   RegridPush p{};
   // Interleaved, the shader counts grid points of four samples: a channel holds cs / 4.
   const int64_t cs = l.interleave ? l.cs / 4 : l.cs;

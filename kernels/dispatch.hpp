@@ -40,8 +40,9 @@ AlignedArg aligned_arg(const Tensor& t, Access access, BindingKind kind = Bindin
 AlignedArg texel_arg(const Tensor& t, BindingKind kind = BindingKind::Texel);
 // Whether a kernel's VEC4 variant applies: `n` elements per row (or in all) and every binding's
 // element offset multiples of 4, so vec4 views of the same buffers cover them exactly, and
-// every binding whole. (llvmpipe loads and stores storage buffers lane by lane: a vec4 per lane
-// moves four times the data per access.)
+// every binding whole; n = 0 for a kernel that masks the texels its rows share. (llvmpipe
+// loads and stores storage buffers lane by lane: a vec4 per lane moves four times the data
+// per access.)
 bool vec4_fits(int64_t n, std::initializer_list<AlignedArg> args);
 // The constants of fast_div() in shaders/common.glsl for dividing numbers below 2^31 by d >= 1.
 struct FastDivisor {

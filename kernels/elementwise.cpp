@@ -1,5 +1,6 @@
 #include "elementwise.hpp"
 
+#include <algorithm>
 #include <bit>
 
 #include "dispatch.hpp"
@@ -29,13 +30,20 @@ void copy2d(Recorder& rec, const Tensor& src, const Tensor& dst, const Block2d& 
   if (need(b, true) > uint64_t(src.numel()) || need(b, false) > uint64_t(dst.numel()))
     fail("copy2d", "block reaches past a tensor (" + shape_string(src.shape()) + " -> " + shape_string(dst.shape()) + ")");
   Context& ctx = rec.context();
-  AlignedArg s = aligned_arg(src, Access::Read), d = aligned_arg(dst, Access::Write);
-  Block2d push = b;
-  push.src_off += s.offset;
-  push.dst_off += d.offset;
-  auto g = grid_1d(ctx, uint64_t(b.rows) * b.cols, kLocal);
-  rec.dispatch(pipeline(ctx, "copy2d", "copy2d", {BindingKind::Storage, BindingKind::Storage}, {kLocal}, sizeof push),
-               {s.arg, d.arg}, push, g.x, g.y);
+  AlignedArg s = aligned_arg(src, Access::Read), d = aligned_arg(dst, Access::Write), ts = texel_arg(src);
+  const bool v4 = vec4_fits(0, {ts, d}) && (b.cols | b.src_cols | b.src_ld | b.dst_ld | b.src_off | b.dst_off) % 4 == 0;
+  const uint32_t w = v4 ? 4 : 1;
+  struct {
+    FastDivisor div_cols;
+    Block2d b;
+  } push{fast_divisor(std::max<uint32_t>(b.cols / w, 1)),
+         {b.rows, b.cols / w, b.src_rows, b.src_cols / w, b.src_ld / w, b.dst_ld / w, (b.src_off + (v4 ? ts.offset : s.offset)) / w,
+          (b.dst_off + d.offset) / w, b.pad}};
+  if (uint64_t(b.rows) * push.b.cols >= (uint64_t(1) << 31)) fail("copy2d", "block too large for 32-bit indexing");
+  auto g = grid_1d(ctx, uint64_t(b.rows) * push.b.cols, kLocal);
+  rec.dispatch(pipeline(ctx, "copy2d", v4 ? "copy2d_vec4" : "copy2d", {BindingKind::Storage, BindingKind::Storage, BindingKind::Texel},
+                        {kLocal, v4 ? 1u : 0u}, sizeof push),
+               {s.arg, d.arg, ts.arg}, push, g.x, g.y);
 }
 
 void copy(Recorder& rec, const Tensor& src, const Tensor& dst) {
@@ -49,15 +57,19 @@ static void binary(Recorder& rec, const char* op, int code, float a, float b, co
   same_numel(op, x, z);
   Context& ctx = rec.context();
   AlignedArg bx = aligned_arg(x, Access::Read), by = aligned_arg(y, Access::Read), bz = aligned_arg(z, Access::Write);
+  AlignedArg tx = texel_arg(x), ty = texel_arg(y);
+  const bool v4 = vec4_fits(x.numel(), {tx, ty, bz});
+  const uint32_t w = v4 ? 4 : 1;
   struct {
     uint32_t n;
     float a, b;
     uint32_t xo, yo, zo;
-  } push{uint32_t(x.numel()), a, b, bx.offset, by.offset, bz.offset};
-  auto g = grid_1d(ctx, x.numel(), kLocal);
-  auto& p = pipeline(ctx, "eltwise", op, {BindingKind::Storage, BindingKind::Storage, BindingKind::Storage},
-                     {kLocal, uint32_t(code)}, sizeof push);
-  rec.dispatch(p, {bx.arg, by.arg, bz.arg}, push, g.x, g.y);
+  } push{uint32_t(x.numel()) / w, a, b, (v4 ? tx.offset : bx.offset) / w, (v4 ? ty.offset : by.offset) / w, bz.offset / w};
+  auto g = grid_1d(ctx, push.n, kLocal);
+  auto& p = pipeline(ctx, "eltwise", std::string(op) + (v4 ? "_vec4" : ""),
+                     {BindingKind::Storage, BindingKind::Storage, BindingKind::Storage, BindingKind::Texel, BindingKind::Texel},
+                     {kLocal, uint32_t(code), v4 ? 1u : 0u}, sizeof push);
+  rec.dispatch(p, {bx.arg, by.arg, bz.arg, tx.arg, ty.arg}, push, g.x, g.y);
 }
 
 void add(Recorder& rec, const Tensor& x, const Tensor& y, const Tensor& z) { binary(rec, "add", 0, 1, 1, x, y, z); }

@@ -44,7 +44,7 @@ void channel_reduce(Recorder& rec, const char* op, int mode, const Tensor& x, co
                 int32_t(g0.offset), int32_t(g1.offset), int32_t(ta.offset), int32_t(tb.offset), int32_t(gy.offset), int32_t(ty.offset),
                 act_param};
   constexpr uint32_t kLocal = 64;
-  const bool v4 = vec4_fits(s, {ta, tb, ty});
+  const bool v4 = vec4_fits(0, {ta, tb, ty});  // the shader masks the texels planes share
   auto& pl = pipeline(ctx, "channel_reduce",
                       std::string("channel_reduce") + char('0' + mode) + (fused ? std::string("_") + act_name(act) : "") + (v4 ? "_vec4" : ""),
                       {BindingKind::Storage, BindingKind::Storage, BindingKind::Storage, BindingKind::Storage, BindingKind::Storage,

@@ -12,8 +12,10 @@ layout(local_size_x_id = 0) in;
 layout(constant_id = 1) const int ACT = 0;
 layout(constant_id = 2) const bool BACKWARD = false;
 layout(constant_id = 3) const bool TRAIN = true;
-// VEC4: four elements per invocation, x and g read through RGBA32F texel views and out written
-// through a vec4 view (when kernels::vec4_fits() for the spatial size).
+// VEC4: four elements per invocation, x, g and y read through RGBA32F texel views and out
+// written through a vec4 view (when kernels::vec4_fits()). A plane of a spatial size that is
+// not a multiple of 4 shares its first and last texels with its neighbours: there only the
+// plane's own elements are stored, one by one.
 layout(constant_id = 4) const bool VEC4 = false;
 layout(binding = 0) readonly buffer X { float x[]; };
 layout(binding = 1) uniform samplerBuffer st;  // R32F texels: one fetch serves all lanes (storage loads go lane by lane)
@@ -25,17 +27,20 @@ layout(binding = 5) uniform samplerBuffer g4;
 layout(binding = 6) readonly buffer Y { float y[]; };  // backward with ACT: the activation's output
 layout(binding = 7) uniform samplerBuffer y4;
 layout(push_constant) uniform Push {
-  int spatial, channels;  // spatial in vec4s when VEC4
+  int spatial, channels;
   float param, n;
   int x_off, st_off, g_off, o_off, y_off;  // x, g, o and y in vec4s when VEC4 (x, g and y then in their texel views)
 } p;
 
-// Workgroups (x, c, n) run over the positions of plane (n, c): c is the same for the whole
-// workgroup, so its coefficients are one texel fetch each, and no index is divided.
+// Workgroups (x, c, n) run over the texels (elements without VEC4) of plane (n, c): c is the
+// same for the whole workgroup, so its coefficients are one texel fetch each, and no index is
+// divided.
 void main() {
-  const int c = int(gl_WorkGroupID.y), plane = int(gl_WorkGroupID.z) * p.channels + c, at = int(gl_GlobalInvocationID.x);
-  if (at >= p.spatial) return;
-  const int C = p.channels, s = p.st_off + c, i = plane * p.spatial + at;
+  const int c = int(gl_WorkGroupID.y), plane = int(gl_WorkGroupID.z) * p.channels + c;
+  const int w = VEC4 ? 4 : 1, first = plane * p.spatial;  // the plane's first element
+  const int i = first / w + int(gl_GlobalInvocationID.x);
+  if (i >= (first + p.spatial + w - 1) / w) return;
+  const int C = p.channels, s = p.st_off + c;
   const vec4 xv = VEC4 ? texelFetch(x4, p.x_off + i) : vec4(x[p.x_off + i]);
   vec4 r;
   if (!BACKWARD) {
@@ -53,6 +58,12 @@ void main() {
     }
     r = texelFetch(st, s + 3 * C).x * g;
   }
-  if (VEC4) o4[p.o_off + i] = r;
-  else o[p.o_off + i] = r.x;
+  if (!VEC4) {
+    o[p.o_off + i] = r.x;
+  } else if (4 * i >= first && 4 * i + 4 <= first + p.spatial) {
+    o4[p.o_off + i] = r;
+  } else {
+    [[unroll]] for (int j = 0; j < 4; ++j)
+      if (4 * i + j >= first && 4 * i + j < first + p.spatial) o[4 * p.o_off + 4 * i + j] = r[j];
+  }
 }

@@ -15,8 +15,10 @@
 #include "activation.glsl"
 layout(local_size_x_id = 0) in;
 layout(constant_id = 1) const int MODE = 0;
-// VEC4: a and b read through RGBA32F texel views (when kernels::vec4_fits() for the spatial
-// size); a4_off and b4_off are their offsets there, in floats.
+// VEC4: a, b and y read through RGBA32F texel views (when kernels::vec4_fits()); a4_off, b4_off
+// and y4_off are their offsets there, in floats. A plane (n, c) of a spatial size that is not
+// a multiple of 4 shares its first and last texels with its neighbours: their elements outside
+// the plane are masked out.
 layout(constant_id = 2) const bool VEC4 = false;
 layout(constant_id = 3) const int ACT = 0;
 layout(binding = 0) readonly buffer A { float a[]; };
@@ -41,22 +43,32 @@ void main() {
   const int c = int(gl_WorkGroupID.x), lane = int(gl_LocalInvocationID.x);
   const float m = MODE == 0 ? 0.0 : MODE == 1 ? a[p.a_off + c * p.spatial] : mean[p.mean_off + c];
   vec4 acc0 = vec4(0), acc1 = vec4(0);
-  const int w = VEC4 ? 4 : 1, len = p.spatial / w;
+  const int w = VEC4 ? 4 : 1;
   for (int n = 0; n < p.batch; ++n) {
-    const int base = (n * p.channels + c) * len;
-    for (int s = lane; s < len; s += L) {
-      const vec4 av = VEC4 ? texelFetch(a4, p.a4_off / 4 + base + s) : vec4(a[p.a_off + base + s], m, m, m);
+    const int first = (n * p.channels + c) * p.spatial;  // the plane's first element
+    const int end = (first + p.spatial + w - 1) / w;
+    for (int t = first / w + lane; t < end; t += L) {
+      vec4 av = VEC4 ? texelFetch(a4, p.a4_off / 4 + t) : vec4(a[p.a_off + t], m, m, m);
+      vec4 bv = vec4(0);
+      if (MODE == 2) {
+        bv = VEC4 ? texelFetch(b4, p.b4_off / 4 + t) : vec4(b[p.b_off + t], 0, 0, 0);
+        if (ACT != 0) {
+          const vec4 yv = VEC4 ? texelFetch(y4, p.y4_off / 4 + t) : vec4(y[p.y_off + t]);
+          [[unroll]] for (int j = 0; j < 4; ++j) bv[j] *= act_grad(ACT, yv[j], p.param);
+        }
+      }
+      if (VEC4 && p.spatial % 4 != 0)  // by selection: what lies outside may be any bits
+        [[unroll]] for (int j = 0; j < 4; ++j) {
+          const bool outside = 4 * t + j < first || 4 * t + j >= first + p.spatial;
+          av[j] = outside ? m : av[j];  // m: adds 0 in every mode (m = 0 in mode 0)
+          bv[j] = outside ? 0.0 : bv[j];
+        }
       if (MODE == 0) acc0 += av;  // m = 0: the scalar path's padding lanes add nothing
       else if (MODE == 1) {
         acc0 += av - m;
         acc1 += (av - m) * (av - m);
       }
       else {
-        vec4 bv = VEC4 ? texelFetch(b4, p.b4_off / 4 + base + s) : vec4(b[p.b_off + base + s], 0, 0, 0);
-        if (ACT != 0) {
-          const vec4 yv = VEC4 ? texelFetch(y4, p.y4_off / 4 + base + s) : vec4(y[p.y_off + base + s]);
-          [[unroll]] for (int j = 0; j < 4; ++j) bv[j] *= act_grad(ACT, yv[j], p.param);
-        }
         acc0 += bv;
         acc1 += bv * (av - m);
       }

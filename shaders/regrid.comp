@@ -23,6 +23,7 @@ layout(constant_id = 2) const bool INTERLEAVE = false;
 layout(constant_id = 3) const bool TEXEL = false;
 layout(binding = 0) readonly buffer Src { float src[]; };
 layout(binding = 1) writeonly buffer Dst { float dst[]; };
+layout(binding = 1) writeonly buffer Dst4 { vec4 dst4[]; };  // INTERLEAVE: dst_off a multiple of 4
 layout(binding = 2) uniform samplerBuffer src_texels;
 layout(push_constant) uniform Push {
   int len, cs, channels, batch;
@@ -35,15 +36,21 @@ layout(push_constant) uniform Push {
   uvec2 div_cs, div_gx, div_gy, div_gz, div_batch;  // fast_div() by cs, gx, gy, gz, batch
 } p;
 
-// Sample b's value at grid point (z, y, x) of phase ph in channel c: 0 in the padding.
-float fetch(uint b, uint c, uint ph, uint z, uint y, uint x) {
+// Where grid point (z, y, x) of phase ph in channel c lies in sample 0 of the source; -1 in
+// the padding (and past the channels or phases).
+int source_index(uint c, uint ph, uint z, uint y, uint x) {
   const int phases = p.sz * p.sy * p.sx;
-  if (int(c) >= p.channels || int(ph) >= phases || int(b) >= p.samples) return 0.0;
+  if (int(c) >= p.channels || int(ph) >= phases) return -1;
   int phz = 0, phy = 0, phx = 0;
   if (phases > 1) phz = int(ph) / (p.sy * p.sx), phy = (int(ph) / p.sx) % p.sy, phx = int(ph) % p.sx;
   const int iz = p.sz * int(z) + phz - p.pz, iy = p.sy * int(y) + phy - p.py, ix = p.sx * int(x) + phx - p.px;
-  if (iz < 0 || iy < 0 || ix < 0 || iz >= p.dz || iy >= p.dy || ix >= p.dx) return 0.0;
-  const int i = ((int(b) * p.channels + int(c)) * p.dz + iz) * p.dy * p.dx + iy * p.dx + ix;
+  if (iz < 0 || iy < 0 || ix < 0 || iz >= p.dz || iy >= p.dy || ix >= p.dx) return -1;
+  return (int(c) * p.dz + iz) * p.dy * p.dx + iy * p.dx + ix;
+}
+
+// Sample b's element at source index i of sample 0 (i >= 0).
+float load(uint b, int i) {
+  i += int(b) * p.channels * p.dz * p.dy * p.dx;
   return TEXEL ? texelFetch(src_texels, p.src_texel_off + i).x : src[p.src_off + i];
 }
 
@@ -66,7 +73,8 @@ float value(int f) {
   if (f >= p.len) return 0.0;
   uint c, ph, b, z, y, x;
   decode(uint(f), c, ph, b, z, y, x);
-  return fetch(b, c, ph, z, y, x);
+  const int i = source_index(c, ph, z, y, x);
+  return i < 0 || int(b) >= p.samples ? 0.0 : load(b, i);
 }
 
 void main() {
@@ -75,7 +83,16 @@ void main() {
     if (4 * f >= p.len) return;
     uint c, ph, group, z, y, x;
     decode(uint(f), c, ph, group, z, y, x);
-    [[unroll]] for (uint j = 0; j < 4; ++j) dst[p.dst_off + 4 * f + int(j)] = fetch(4 * group + j, c, ph, z, y, x);
+    // Loads at clamped indices, then selections: branching per lane on the padding and on
+    // the batch's end cost more than the loads.
+    const int i = source_index(c, ph, z, y, x);
+    vec4 v;
+    [[unroll]] for (uint j = 0; j < 4; ++j) {
+      const uint b = 4 * group + j;
+      const float t = load(min(b, uint(p.samples) - 1), max(i, 0));
+      v[j] = i >= 0 && b < uint(p.samples) ? t : 0.0;
+    }
+    dst4[p.dst_off / 4 + f] = v;
     return;
   }
   if (!SHIFT4) {

@@ -60,6 +60,6 @@ TEST_CASE("a tensor over maxStorageBufferRange is refused by name before dispatc
   if (limit >= ctx.profile().max_allocation_size) { WARN("this device has no storage-range limit below its allocation limit"); return; }
   Tensor big = Tensor::empty(ctx, {int64_t(limit / 4 + 1024)});
   Recorder rec(ctx);
-  CHECK_THROWS_WITH(kernels::add(rec, big, big, big), Catch::Contains("maxStorageBufferRange") && Catch::Contains("kernel 'add'"));
+  CHECK_THROWS_WITH(kernels::add(rec, big, big, big), Catch::Contains("maxStorageBufferRange") && Catch::Contains("kernel 'add"));
   CHECK(rec.dispatches() == 0);
 }

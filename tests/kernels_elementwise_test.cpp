@@ -24,20 +24,29 @@ TEST_CASE("fill and copy", "[kernels][elementwise]") {
 
 TEST_CASE("copy2d pads and places blocks", "[kernels][elementwise]") {
   Context& ctx = test::context();
-  // A 3 x 5 matrix into a 4 x 8 one at column 2, the rest set to 7.
-  std::vector<float> v(15);
-  for (size_t i = 0; i < v.size(); ++i) v[i] = float(i);
-  Tensor src = Tensor::from(ctx, {3, 5}, v), dst = Tensor::from(ctx, {4, 8}, std::vector<float>(32, -1));
+  // An R x C matrix into a (R + 1) x W one at column `at`, the rest of the block set to 7: by
+  // elements (odd sizes) and by vec4s (every size and offset a multiple of 4).
+  struct Case {
+    uint32_t rows, cols, width, at;
+  };
+  for (const Case& k : {Case{3, 5, 8, 2}, Case{3, 8, 16, 4}}) {
+    const uint32_t R = k.rows, C = k.cols, W = k.width, block = W - k.at;
+    std::vector<float> v(size_t(R * C));
+    for (size_t i = 0; i < v.size(); ++i) v[i] = float(i);
+    Tensor src = Tensor::from(ctx, {R, C}, v), dst = Tensor::from(ctx, {R + 1, W}, std::vector<float>(size_t((R + 1) * W), -1));
+    Recorder rec(ctx);
+    kernels::copy2d(rec, src, dst, {R + 1, block, R, C, C, W, 0, k.at, 7.0f});
+    rec.run();
+    auto d = dst.download();
+    for (uint32_t r = 0; r <= R; ++r)
+      for (uint32_t c = 0; c < W; ++c) {
+        float want = c < k.at ? -1.0f : (r < R && c - k.at < C) ? float(r * C + c - k.at) : 7.0f;
+        INFO(R << "x" << C << " r " << r << " c " << c);
+        CHECK(d[size_t(r * W + c)] == want);
+      }
+  }
+  Tensor src = Tensor::empty(ctx, {3, 5}), dst = Tensor::empty(ctx, {4, 8});
   Recorder rec(ctx);
-  kernels::copy2d(rec, src, dst, {4, 6, 3, 5, 5, 8, 0, 2, 7.0f});
-  rec.run();
-  auto d = dst.download();
-  for (int r = 0; r < 4; ++r)
-    for (int c = 0; c < 8; ++c) {
-      float want = c < 2 ? -1.0f : (r < 3 && c - 2 < 5) ? float(r * 5 + c - 2) : 7.0f;
-      INFO("r " << r << " c " << c);
-      CHECK(d[size_t(r * 8 + c)] == want);
-    }
   CHECK_THROWS_WITH(kernels::copy2d(rec, src, dst, {4, 8, 3, 5, 5, 8, 0, 2, 0}), Catch::Contains("copy2d: block reaches past"));
 }
 

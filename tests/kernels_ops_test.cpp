@@ -1,6 +1,8 @@
 // The bandwidth-bound kernels against their CPU references on random shapes: odd sizes, batch
 // 1 and batches larger than a workgroup, every mode.
+#include <algorithm>
 #include <bit>
+#include <limits>
 #include <numeric>
 
 #include "engine/error.hpp"
@@ -58,9 +60,15 @@ TEST_CASE("Batch norm in training and eval mode, with fused activations, matches
     Shape shape;
     Act act;
     float mean = 0;  // added to the inputs: the one-pass statistics must not lose the variance
+    // Each tensor lies in one with a sample more, after it (the vec4 paths must mask the texels
+    // it shares with the last plane when C x S is odd: the inputs' extra sample holds NaNs, the
+    // outputs' a sentinel that must stay) or, with `offset`, before it (with C x S odd the
+    // tensors then start off a vec4 and the kernels take their scalar paths).
+    bool offset = false;
   };
   for (const Case& c : {Case{{4, 3, 5, 5}, Act::Identity}, Case{{1, 5, 3, 4, 5}, Act::LeakyRelu}, Case{{9, 2, 7, 7}, Act::Elu},
-                        Case{{3, 16, 8, 8, 8}, Act::Relu}, Case{{2, 3, 6, 6}, Act::Identity, 30.0f}})
+                        Case{{3, 16, 8, 8, 8}, Act::Relu}, Case{{2, 3, 6, 6}, Act::Identity, 30.0f},
+                        Case{{4, 3, 5, 5}, Act::Elu, 0.0f, true}})
     for (bool training : {true, false}) {
       const int64_t N = c.shape[0], C = c.shape[1], S = shape_numel(c.shape) / (N * C);
       const float param = act_default_param(c.act);
@@ -68,9 +76,21 @@ TEST_CASE("Batch norm in training and eval mode, with fused activations, matches
       auto gamma = test::random_values(size_t(C), 3, 0.5, 1.5), beta = test::random_values(size_t(C), 4);
       auto rm = test::random_values(size_t(C), 5), rv = test::random_values(size_t(C), 6, 0.5, 2);
       BatchNorm bn(ctx, c.shape, c.act, param);
-      Tensor X = Tensor::from(ctx, c.shape, x), GY = Tensor::from(ctx, c.shape, gy), G = Tensor::from(ctx, {C}, gamma);
+      Shape outer = c.shape;
+      outer[0] += 1;
+      const int64_t lead = c.offset ? 1 : 0;
+      auto inside = [&](const Tensor& t) { return t.slice(lead, lead + N); };
+      const float nan = std::numeric_limits<float>::quiet_NaN(), sentinel = 1234.5f;
+      auto place = [&](const std::vector<float>& v, float fill) {
+        std::vector<float> padded(size_t(shape_numel(outer)), fill);
+        std::copy(v.begin(), v.end(), padded.begin() + lead * C * S);
+        return Tensor::from(ctx, outer, padded);
+      };
+      Tensor X = inside(place(x, nan)), GY = inside(place(gy, nan)), G = Tensor::from(ctx, {C}, gamma);
       Tensor B = Tensor::from(ctx, {C}, beta), RM = Tensor::from(ctx, {C}, rm), RV = Tensor::from(ctx, {C}, rv);
-      Tensor Y = Tensor::empty(ctx, c.shape), GX = Tensor::empty(ctx, c.shape), DG = Tensor::empty(ctx, {C}), DB = Tensor::empty(ctx, {C});
+      const Tensor y_outer = place({}, sentinel), gx_outer = place({}, sentinel);
+      Tensor Y = inside(y_outer), GX = inside(gx_outer);
+      Tensor DG = Tensor::empty(ctx, {C}), DB = Tensor::empty(ctx, {C});
       Recorder rec(ctx);
       bn.forward(rec, X, G, B, RM, RV, Y, training);
       bn.backward(rec, X, Y, GY, GX, DG, DB);
@@ -79,7 +99,13 @@ TEST_CASE("Batch norm in training and eval mode, with fused activations, matches
       std::vector<float> y, g, gx(x.size()), dg(static_cast<size_t>(C)), db(static_cast<size_t>(C));
       reference_activation(c.act, param, f.y, gy, y, g);
       ref::batchnorm_backward(x, g, N, C, S, gamma, f, training, gx, dg, db);
-      INFO(shape_string(c.shape) << " " << act_name(c.act) << (training ? " train" : " eval"));
+      INFO(shape_string(c.shape) << " " << act_name(c.act) << (training ? " train" : " eval") << (c.offset ? " off a vec4" : ""));
+      // Nothing stored outside the outputs: their other sample still holds the sentinel.
+      for (const Tensor* t : {&y_outer, &gx_outer}) {
+        const std::vector<float> all = t->download();
+        const auto other = all.begin() + (c.offset ? 0 : N * C * S);
+        CHECK(std::all_of(other, other + C * S, [&](float v) { return v == sentinel; }));
+      }
       CHECK(test::max_scaled_error(Y.download(), y) < 1e-5);
       CHECK(test::max_scaled_error(GX.download(), gx) < 1e-4);
       CHECK(test::max_scaled_error(DG.download(), dg) < 1e-4);
