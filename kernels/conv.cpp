@@ -370,10 +370,12 @@ void Conv::Impl::run(Recorder& rec, const Pass& pass, const Tensor& w, const Ten
   if (!from_w) {
     AlignedArg s = aligned_arg(w, Access::Read), d = aligned_arg(a, Access::Write);
     AlignedArg ix = aligned_arg(pass.a_index_t, Access::Read), st = texel_arg(w, BindingKind::TexelScalar);
+    // The gather moves vec4s: its table (M x lda) and scratch_w are whole vec4s from 0.
+    if (!vec4_fits(a.numel(), {ix, d})) fail(spec.describe(), "the weight gather's table is not in whole vec4s");
     struct {
       int32_t n, src_off, index_off, dst_off, src_texel_off;
-    } p{int32_t(a.numel()), int32_t(s.offset), int32_t(ix.offset), int32_t(d.offset), int32_t(st.offset)};
-    auto grid = grid_1d(ctx, uint64_t(a.numel()), 256);
+    } p{int32_t(a.numel()) / 4, int32_t(s.offset), int32_t(ix.offset) / 4, int32_t(d.offset) / 4, int32_t(st.offset)};
+    auto grid = grid_1d(ctx, uint64_t(p.n), 256);
     rec.dispatch(pipeline(ctx, "gather", st.whole ? "gather" : "gather_storage",
                           {BindingKind::Storage, BindingKind::Storage, BindingKind::Storage, BindingKind::TexelScalar}, {256, st.whole ? 1u : 0u}, sizeof p),
                  {s.arg, ix.arg, d.arg, st.arg}, p, grid.x, grid.y);
