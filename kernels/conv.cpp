@@ -81,6 +81,7 @@ struct ConvPush {  // shaders/gemm_push.glsl with IMPLICIT
   int32_t mul[3], add[3], lim[3];
   int32_t om, ob, oz, oy, ox;
   int32_t batch;
+  int32_t phase_table;
 };
 
 // One layout of an NCDHW tensor for the GEMM: zero-padded by `pad` in front, split into
@@ -119,6 +120,8 @@ struct Pass {
   std::vector<int32_t> b_start;  // row (column with trans_b) starts of op(B), in elements
   bool trans_b = false, grid = true, interleaved = false;
   int64_t split = 1, k_chunk = 0;
+  int64_t phases = 1;  // > 1: the stride phases of a backward-data pass in one dispatch (merge_phases())
+  bool units_done = false;  // b_start already in the variant's read units
   ConvPush push{};
   Tensor a_index_t, b_start_t;
 };
@@ -139,7 +142,7 @@ struct Conv::Impl {
   Geometry g;  // of the equivalent convolution
   Layout x_layout, gy_phase_layout, gy_dense_layout;
   Pass fwd, wgt;
-  std::vector<Pass> bwd;  // one per stride phase
+  std::vector<Pass> bwd;  // one per stride phase, or one for all (merge_phases())
   bool bwd_zero_first = false;
   Tensor scratch_x, scratch_gy, scratch_w, scratch_partial;
   mutable BufferRange x_layout_of;  // the tensor scratch_x last received the layout of
@@ -148,6 +151,8 @@ struct Conv::Impl {
   void plan();
   void compact_columns(Pass& pass, const Layout& l, const Axes& lo, const Axes& box) const;
   void finish(Pass& pass, Layout& b_layout);
+  void merge_phases(std::vector<Pass>& phases, Layout& b_layout);
+  void to_read_units(std::vector<int32_t>& starts, const Layout& b_layout) const;
   std::string shapes() const;
   void check(const char* pass, const char* what, const Tensor& t, const Shape& want) const;
 
@@ -261,9 +266,9 @@ void Conv::Impl::plan() {
       }
       compact_columns(pass, Y, lo, Axes{hi[0] - lo[0], hi[1] - lo[1], hi[2] - lo[2]});
     }
-    finish(pass, Y);
     bwd.push_back(std::move(pass));
   }
+  merge_phases(bwd, Y);
 
   // Backward-weight: gw[co][ci, k] = sum over (b, o) of gy[b][co][o] x[b][ci][s o - p + d k]:
   // K runs over the forward grid, gy laid out densely on it (zero off the outputs), and
@@ -287,7 +292,7 @@ void Conv::Impl::plan() {
   scratch_x = Tensor::empty(ctx, {X.floats()});
   scratch_gy = Tensor::empty(ctx, {std::max(Y.floats(), D.floats())});
   int64_t wfloats = fwd.M * fwd.lda;
-  for (const Pass& p : bwd) wfloats = std::max(wfloats, p.M * p.lda);
+  for (const Pass& p : bwd) wfloats = std::max(wfloats, p.phases * p.M * p.lda);
   scratch_w = Tensor::empty(ctx, {wfloats});
   if (wgt.split > 1) scratch_partial = Tensor::empty(ctx, {wgt.split * wgt.M * wgt.N});
 }
@@ -307,14 +312,51 @@ void Conv::Impl::compact_columns(Pass& pass, const Layout& l, const Axes& lo, co
   for (int a = 0; a < 3; ++a) p.add[a] += int32_t(lo[a]) * p.mul[a];
 }
 
+// The stride phases of a backward-data pass, each a GEMM of the same size, become one dispatch
+// (gl_WorkGroupID.z the phase, gemm_maps.glsl): one gather of every phase's A and one launch
+// whose workgroups the device spreads over all phases, instead of a launch and a gather per
+// phase of a few workgroups each (the decoder's transposed convolutions from 2^3 and 4^3 ran
+// 2 to 12 workgroups a launch). Phases of different sizes stay separate passes.
+void Conv::Impl::merge_phases(std::vector<Pass>& phases, Layout& b_layout) {
+  bool same = phases.size() > 1;
+  for (const Pass& q : phases) {
+    const Pass& f = phases.front();
+    same = same && q.M == f.M && q.K == f.K && q.N == f.N && q.lda == f.lda && q.push.g3 == f.push.g3 && q.push.g2 == f.push.g2 &&
+           q.push.g1 == f.push.g1;
+  }
+  if (!same) {
+    for (Pass& q : phases) finish(q, b_layout);
+    return;
+  }
+  Pass merged = phases.front();
+  merged.phases = int64_t(phases.size());
+  merged.a_index.clear(), merged.b_start.clear();
+  for (Pass& q : phases) {
+    merged.a_index.insert(merged.a_index.end(), q.a_index.begin(), q.a_index.end());
+    to_read_units(q.b_start, b_layout);
+    merged.b_start.insert(merged.b_start.end(), q.b_start.begin(), q.b_start.end());
+    for (int a = 0; a < 3; ++a) merged.b_start.push_back(q.push.add[a]);  // this phase's store map
+  }
+  merged.push.phase_table = int32_t(merged.b_start.size() / phases.size());
+  merged.units_done = true;
+  finish(merged, b_layout);
+  phases.assign(1, std::move(merged));
+}
+
+// Table offsets (in elements) in the unit the variant reads B in: texels of the shifted copy
+// that starts them on a whole texel, or elements.
+void Conv::Impl::to_read_units(std::vector<int32_t>& starts, const Layout& b_layout) const {
+  if (texel())
+    for (int32_t& o : starts) o = int32_t(o % 4 * (b_layout.len / 4) + o / 4);
+}
+
 // Row starts in the unit the variant reads B in, the tables uploaded, the GEMM sizes pushed.
 void Conv::Impl::finish(Pass& pass, Layout& b_layout) {
-  for (int32_t& o : pass.b_start)
-    if (texel()) o = int32_t(o % 4 * (b_layout.len / 4) + o / 4);
+  if (!pass.units_done) to_read_units(pass.b_start, b_layout);
   for (int64_t v : {pass.M, pass.N, pass.K, pass.lda, int64_t(b_layout.floats())})
     if (v > INT32_MAX / 2) fail(spec.describe(), "too large for 32-bit indexing (" + shapes() + ")");
   // (The weight pass has no table: its A is the output gradient.)
-  const bool table = !pass.a_index.empty();
+  const bool table = !pass.a_index.empty() && pass.phases == 1;  // merged phases always gather
   bool same = table && pass.lda == pass.K, transposed = table && (!texel() || pass.M % 4 == 0);  // texel: whole texels
   for (int64_t m = 0; m < pass.M && (same || transposed); ++m)
     for (int64_t k = 0; k < pass.lda; ++k) {
@@ -365,7 +407,7 @@ void Conv::Impl::run(Recorder& rec, const Pass& pass, const Tensor& w, const Ten
   const BindingKind ab = tx ? BindingKind::Texel : BindingKind::Storage;
   const bool from_w = pass.a_source != Pass::ASource::Gather;
   const bool direct = from_w && (!tx || aligned_arg(w, Access::Read, ab).offset % 4 == 0);
-  Tensor a = direct ? w.reshape({w.numel()}) : scratch_w.slice(0, from_w ? w.numel() : pass.M * pass.lda);
+  Tensor a = direct ? w.reshape({w.numel()}) : scratch_w.slice(0, from_w ? w.numel() : pass.phases * pass.M * pass.lda);
   if (from_w && !direct) copy(rec, w.reshape({w.numel()}), a);
   if (!from_w) {
     AlignedArg s = aligned_arg(w, Access::Read), d = aligned_arg(a, Access::Write);
@@ -399,7 +441,7 @@ void Conv::Impl::run(Recorder& rec, const Pass& pass, const Tensor& w, const Ten
 // take; `stem` + "_texel" / "_tiled" names it in profiles.
 void Conv::Impl::core(Recorder& rec, const std::string& stem, const Pass& pass, uint32_t ta, uint32_t grid, uint32_t bias,
                       std::initializer_list<Arg> args, const ConvPush& push) const {
-  const uint32_t tb = pass.trans_b ? 1 : 0, il = pass.interleaved ? 1 : 0;
+  const uint32_t tb = pass.trans_b ? 1 : 0, il = pass.interleaved ? 1 : 0, phased = pass.phases > 1 ? 1 : 0;
   const std::vector<BindingKind> kinds{texel() ? BindingKind::Texel : BindingKind::Storage,
                                        texel() ? BindingKind::Texel : BindingKind::Storage, BindingKind::Storage,
                                        BindingKind::Storage, BindingKind::Storage};
@@ -407,14 +449,14 @@ void Conv::Impl::core(Recorder& rec, const std::string& stem, const Pass& pass, 
   uint32_t rows, cols;
   if (texel()) {
     const TexelBlock t = texel_block(pass.M, pass.N);
-    spec = {t.wx, t.wy, ta, tb, t.tm, t.tg, 0, grid, bias, il}, rows = t.rows(), cols = t.columns();
+    spec = {t.wx, t.wy, ta, tb, t.tm, t.tg, 0, grid, bias, il, phased}, rows = t.rows(), cols = t.columns();
   } else {
-    spec = {kTiledLocal, kTiledLocal, ta, tb, kTiledBlock, kTiledBlock, kTiledK, grid, bias, il}, rows = cols = kTiledBlock;
+    spec = {kTiledLocal, kTiledLocal, ta, tb, kTiledBlock, kTiledBlock, kTiledK, grid, bias, il, phased}, rows = cols = kTiledBlock;
   }
   const std::string shader = texel() ? "conv_texel" : "conv_tiled";
   auto& pl = pipeline(ctx, shader, stem + (texel() ? "_texel" : "_tiled"), kinds, spec, sizeof push);
   rec.dispatch(pl, std::span<const Arg>(args.begin(), args.size()), &push, sizeof push,
-               uint32_t((pass.N + cols - 1) / cols), uint32_t((pass.M + rows - 1) / rows), uint32_t(pass.split));
+               uint32_t((pass.N + cols - 1) / cols), uint32_t((pass.M + rows - 1) / rows), uint32_t(std::max(pass.split, pass.phases)));
 }
 
 void Conv::Impl::lay_out_x(Recorder& rec, const Tensor& x) const {

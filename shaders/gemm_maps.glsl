@@ -14,13 +14,20 @@ layout(constant_id = 8) const bool HAS_BIAS = false;
 // (g3, g2, g1 its sizes), and the table holds, after its K row starts, the texel of op(B)'s
 // row where each column group t = n / 4 reads.
 layout(constant_id = 9) const bool INTERLEAVED = false;
-#define B_START(i, ld) tab[i]
-int b_texel_column(int t) { return INTERLEAVED ? tab[p.K + t] : t; }
-int k_begin() { return int(gl_WorkGroupID.z) * p.k_chunk; }
+// PHASED: the phases of a strided backward-data pass in one dispatch: phase z = gl_WorkGroupID.z
+// has its own A, M x lda at a_off + z M lda, and its own table at z * phase_table, whose last
+// three entries are its store map's `add` (z, y, x).
+layout(constant_id = 10) const bool PHASED = false;
+int table_base() { return PHASED ? int(gl_WorkGroupID.z) * p.phase_table : 0; }
+#define B_START(i, ld) tab[table_base() + (i)]
+int b_texel_column(int t) { return INTERLEAVED ? tab[table_base() + p.K + t] : t; }
+int a_offset() { return p.a_off + (PHASED ? int(gl_WorkGroupID.z) * p.M * p.lda : 0); }
+int k_begin() { return PHASED ? 0 : int(gl_WorkGroupID.z) * p.k_chunk; }
 int k_end() { return min(p.K, k_begin() + p.k_chunk); }
 #else
 #define B_START(i, ld) ((i) * (ld))
 int b_texel_column(int t) { return t; }
+int a_offset() { return p.a_off; }
 int k_begin() { return 0; }
 int k_end() { return p.K; }
 #endif
@@ -39,7 +46,12 @@ int column_offset(int n) {
     const int z = r / p.g2;
     r -= z * p.g2;
     const int y = r / p.g1, x = r - y * p.g1;
-    const int qz = z * p.mul_z + p.add_z, qy = y * p.mul_y + p.add_y, qx = x * p.mul_x + p.add_x;
+    int add_z = p.add_z, add_y = p.add_y, add_x = p.add_x;
+    if (PHASED) {
+      const int at = table_base() + p.phase_table - 3;
+      add_z = tab[at], add_y = tab[at + 1], add_x = tab[at + 2];
+    }
+    const int qz = z * p.mul_z + add_z, qy = y * p.mul_y + add_y, qx = x * p.mul_x + add_x;
     if (qz < 0 || qy < 0 || qx < 0 || qz >= p.lim_z || qy >= p.lim_y || qx >= p.lim_x) return -1;
     return p.c_off + b * p.ob + qz * p.oz + qy * p.oy + qx * p.ox;
   }

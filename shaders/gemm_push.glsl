@@ -22,5 +22,6 @@ layout(push_constant) uniform Push {
   int mul_z, mul_y, mul_x, add_z, add_y, add_x, lim_z, lim_y, lim_x;
   int om, ob, oz, oy, ox;
   int batch;
+  int phase_table;  // PHASED (gemm_maps.glsl): ints between the phases' tables
 #endif
 } p;

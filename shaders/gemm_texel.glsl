@@ -23,7 +23,7 @@ layout(constant_id = 5) const int TG = 4;
 
 // The texel index of A texel t of step s (k = 4 s); a macro, as arrays passed to functions
 // come out of glslang as invalid SPIR-V once their sizes are specialization constants.
-#define A_TEXEL(t) (p.a_off / 4 + (TRANS_A ? min(k + (t) / (TM / 4), p.K - 1) * lda4 + acol[(t) % (TM / 4)] : arow[t] + s))
+#define A_TEXEL(t) (a_offset() / 4 + (TRANS_A ? min(k + (t) / (TM / 4), p.K - 1) * lda4 + acol[(t) % (TM / 4)] : arow[t] + s))
 
 void main() {
   const int lx = int(gl_LocalInvocationID.x), ly = int(gl_LocalInvocationID.y);

@@ -21,7 +21,7 @@ shared float Bs[BK][BN + 1];
 
 float load_a(int m, int k, int ke) {
   if (m >= p.M || k >= ke) return 0.0;
-  return A[p.a_off + (TRANS_A ? k * p.lda + m : m * p.lda + k)];
+  return A[a_offset() + (TRANS_A ? k * p.lda + m : m * p.lda + k)];
 }
 float load_b(int k, int n, int ke) {
   if (k >= ke || n >= p.N) return 0.0;
