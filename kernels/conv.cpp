@@ -121,7 +121,6 @@ struct Pass {
   bool trans_b = false, grid = true, interleaved = false;
   int64_t split = 1, k_chunk = 0;
   int64_t phases = 1;  // > 1: the stride phases of a backward-data pass in one dispatch (merge_phases())
-  bool units_done = false;  // b_start already in the variant's read units
   ConvPush push{};
   Tensor a_index_t, b_start_t;
 };
@@ -338,7 +337,6 @@ void Conv::Impl::merge_phases(std::vector<Pass>& phases, Layout& b_layout) {
     for (int a = 0; a < 3; ++a) merged.b_start.push_back(q.push.add[a]);  // this phase's store map
   }
   merged.push.phase_table = int32_t(merged.b_start.size() / phases.size());
-  merged.units_done = true;
   finish(merged, b_layout);
   phases.assign(1, std::move(merged));
 }
@@ -352,7 +350,7 @@ void Conv::Impl::to_read_units(std::vector<int32_t>& starts, const Layout& b_lay
 
 // Row starts in the unit the variant reads B in, the tables uploaded, the GEMM sizes pushed.
 void Conv::Impl::finish(Pass& pass, Layout& b_layout) {
-  if (!pass.units_done) to_read_units(pass.b_start, b_layout);
+  if (pass.phases == 1) to_read_units(pass.b_start, b_layout);  // merge_phases() converted its phases
   for (int64_t v : {pass.M, pass.N, pass.K, pass.lda, int64_t(b_layout.floats())})
     if (v > INT32_MAX / 2) fail(spec.describe(), "too large for 32-bit indexing (" + shapes() + ")");
   // (The weight pass has no table: its A is the output gradient.)
