@@ -9,8 +9,13 @@
 // above 0.6 -- a grid mirrored, transposed or shifted against the mesh is far below that (the
 // mirrored grid is checked) -- and at 128^3, where a cell is about a pixel, IoU above 0.9 in 95%
 // of the views. (Both go through the same camera: data_render_test.cpp checks the camera itself.)
+// The figures are printed per category too: airplanes' wings and rifles' barrels, a cell or two
+// thick, are where the 32^3 staircase costs most (at 32^3 hardly a view of either clears 0.9; a
+// binvox-style fill that also marks the cells the surface passes through is further off still,
+// as it widens every thin part by up to a cell).
 #include <algorithm>
 #include <cstdio>
+#include <numeric>
 
 #include "support.hpp"
 #include "trainer/data/renderer.hpp"
@@ -49,7 +54,11 @@ SilhouetteStats silhouettes(Renderer& gpu, int dim, bool with_mirrored) {
   auto views = view_set(24);
   std::vector<double> ious;
   SilhouetteStats st;
-  for (auto category : categories())
+  auto above = [](const std::vector<double>& x) { return double(std::count_if(x.begin(), x.end(), [](double v) { return v > 0.9; })) / double(x.size()); };
+  auto mean = [](const std::vector<double>& x) { return std::accumulate(x.begin(), x.end(), 0.0) / double(x.size()); };
+  std::string by_category;  // where the grid's staircase costs most: thin parts, small silhouettes
+  for (auto category : categories()) {
+    std::vector<double> cat;
     for (uint64_t index : {0u, 1u}) {
       Mesh mesh = make_shape(category, index, 7);
       VoxelGrid grid = voxelize(mesh, dim);
@@ -58,17 +67,21 @@ SilhouetteStats silhouettes(Renderer& gpu, int dim, bool with_mirrored) {
       std::vector<Image> mirrored;
       if (with_mirrored) mirrored = gpu.render(voxel_mesh(mirrored_front_to_back(grid)), views);
       for (size_t v = 0; v < views.size(); ++v) {
-        ious.push_back(silhouette_iou(shaded[v], cubes[v]));
+        cat.push_back(silhouette_iou(shaded[v], cubes[v]));
         if (with_mirrored) st.mirrored_mean += silhouette_iou(shaded[v], mirrored[v]);
-        if (ious.back() < st.worst) st.worst = ious.back(), st.worst_at = std::string(category) + " " + std::to_string(index) + " view " + std::to_string(v);
+        if (cat.back() < st.worst) st.worst = cat.back(), st.worst_at = std::string(category) + " " + std::to_string(index) + " view " + std::to_string(v);
       }
     }
-  const double n = double(ious.size());
-  for (double x : ious) st.mean += x / n;
-  st.mirrored_mean /= n;
-  st.above = double(std::count_if(ious.begin(), ious.end(), [](double x) { return x > 0.9; })) / n;
-  std::printf("silhouette IoU of mesh and %d^3 voxel grid over %zu views: mean %.3f, %.1f%% above 0.9, worst %.3f (%s)\n", dim,
-              ious.size(), st.mean, 100 * st.above, st.worst, st.worst_at.c_str());
+    char line[96];
+    std::snprintf(line, sizeof line, "  %-10s mean %.3f, %3.0f%% above 0.9\n", std::string(category).c_str(), mean(cat), 100 * above(cat));
+    by_category += line;
+    ious.insert(ious.end(), cat.begin(), cat.end());
+  }
+  st.mean = mean(ious);
+  st.mirrored_mean /= double(ious.size());
+  st.above = above(ious);
+  std::printf("silhouette IoU of mesh and %d^3 voxel grid over %zu views: mean %.3f, %.1f%% above 0.9, worst %.3f (%s)\n%s", dim,
+              ious.size(), st.mean, 100 * st.above, st.worst, st.worst_at.c_str(), by_category.c_str());
   if (with_mirrored) std::printf("  the grid mirrored front to back: mean %.3f\n", st.mirrored_mean);
   return st;
 }
