@@ -56,7 +56,7 @@ SilhouetteStats silhouettes(Renderer& gpu, int dim, bool with_mirrored) {
   SilhouetteStats st;
   auto above = [](const std::vector<double>& x) { return double(std::count_if(x.begin(), x.end(), [](double v) { return v > 0.9; })) / double(x.size()); };
   auto mean = [](const std::vector<double>& x) { return std::accumulate(x.begin(), x.end(), 0.0) / double(x.size()); };
-  std::string by_category;  // where the grid's staircase costs most: thin parts, small silhouettes
+  std::printf("silhouette IoU of mesh and %d^3 voxel grid, 24 views of 2 objects per category:\n", dim);
   for (auto category : categories()) {
     std::vector<double> cat;
     for (uint64_t index : {0u, 1u}) {
@@ -72,16 +72,14 @@ SilhouetteStats silhouettes(Renderer& gpu, int dim, bool with_mirrored) {
         if (cat.back() < st.worst) st.worst = cat.back(), st.worst_at = std::string(category) + " " + std::to_string(index) + " view " + std::to_string(v);
       }
     }
-    char line[96];
-    std::snprintf(line, sizeof line, "  %-10s mean %.3f, %3.0f%% above 0.9\n", std::string(category).c_str(), mean(cat), 100 * above(cat));
-    by_category += line;
+    std::printf("  %-10s mean %.3f, %3.0f%% above 0.9\n", std::string(category).c_str(), mean(cat), 100 * above(cat));
     ious.insert(ious.end(), cat.begin(), cat.end());
   }
   st.mean = mean(ious);
   st.mirrored_mean /= double(ious.size());
   st.above = above(ious);
-  std::printf("silhouette IoU of mesh and %d^3 voxel grid over %zu views: mean %.3f, %.1f%% above 0.9, worst %.3f (%s)\n%s", dim,
-              ious.size(), st.mean, 100 * st.above, st.worst, st.worst_at.c_str(), by_category.c_str());
+  std::printf("  all %zu views: mean %.3f, %.1f%% above 0.9, worst %.3f (%s)\n", ious.size(), st.mean, 100 * st.above, st.worst,
+              st.worst_at.c_str());
   if (with_mirrored) std::printf("  the grid mirrored front to back: mean %.3f\n", st.mirrored_mean);
   return st;
 }
