@@ -119,7 +119,11 @@ struct Pass {
   enum class ASource { Gather, Weight, WeightTransposed } a_source = ASource::Gather;
   std::vector<int32_t> b_start;  // row (column with trans_b) starts of op(B), in elements
   bool trans_b = false, grid = true, interleaved = false;
-  int64_t split = 1, k_chunk = 0;
+  // The texel variant's weight pass: the K texels that hold an output's gradient, the K loop's
+  // steps (gemm_maps.glsl's K_LIST); the others are the grid's zero padding in A.
+  std::vector<int32_t> k_texels;
+  bool k_list = false;
+  int64_t split = 1, k_chunk = 0;  // k_chunk: elements of K a split-K slice, or entries of k_texels
   int64_t phases = 1;  // > 1: the stride phases of a backward-data pass in one dispatch (merge_phases())
   ConvPush push{};
   Tensor a_index_t, b_start_t;
@@ -278,14 +282,32 @@ void Conv::Impl::plan() {
   D.len = G.cout * D.cs;
   wgt.M = G.cout, wgt.N = G.cin * taps, wgt.K = D.slots() * X.g3(), wgt.lda = D.cs;
   wgt.trans_b = true, wgt.grid = false;
-  // Split K over workgroups when the output alone would leave the device idle.
+  // Only the grid points that are outputs carry a gradient: on a small grid the rest is most
+  // of K (8 of 27 points from 2^3 outputs of a 4^3 input, 64 of 125 from 4^3), so the texel
+  // variant steps through a list of the texels that hold one.
+  wgt.k_list = texel();
+  if (wgt.k_list) {
+    std::vector<bool> used(size_t(wgt.K + 3) / 4, false);
+    for (int64_t b = 0; b < G.batch; ++b)
+      for (int64_t z = 0; z < G.out[0]; ++z)
+        for (int64_t y = 0; y < G.out[1]; ++y)
+          for (int64_t x = 0; x < G.out[2]; ++x) {
+            const int64_t point = (z * X.g[1] + y) * X.g[2] + x;
+            used[size_t((interleave ? b / 4 * 4 * X.g3() + 4 * point + b % 4 : b * X.g3() + point) / 4)] = true;
+          }
+    for (size_t t = 0; t < used.size(); ++t)
+      if (used[t]) wgt.k_texels.push_back(int32_t(t));
+  }
+  // Split K over workgroups when the output alone would leave the device idle; slices of 64
+  // elements (16 texels) at least.
   const int64_t bm = texel() ? texel_block(wgt.M, wgt.N).rows() : kTiledBlock;
   const int64_t bn = texel() ? texel_block(wgt.M, wgt.N).columns() : kTiledBlock;
   const int64_t groups = ((wgt.M + bm - 1) / bm) * ((wgt.N + bn - 1) / bn);
   const int64_t want = ctx.profile().type == DeviceType::Cpu ? 16 : 256;
-  wgt.split = std::clamp<int64_t>((want + groups - 1) / groups, 1, std::max<int64_t>(1, wgt.K / 512));
-  wgt.k_chunk = ((wgt.K + wgt.split - 1) / wgt.split + 63) / 64 * 64;
-  wgt.split = (wgt.K + wgt.k_chunk - 1) / wgt.k_chunk;
+  const int64_t k_len = wgt.k_list ? int64_t(wgt.k_texels.size()) : wgt.K, unit = wgt.k_list ? 16 : 64;
+  wgt.split = std::clamp<int64_t>((want + groups - 1) / groups, 1, std::max<int64_t>(1, k_len * (64 / unit) / 512));
+  wgt.k_chunk = ((k_len + wgt.split - 1) / wgt.split + unit - 1) / unit * unit;
+  wgt.split = (k_len + wgt.k_chunk - 1) / wgt.k_chunk;
   finish(wgt, X);
 
   scratch_x = Tensor::empty(ctx, {X.floats()});
@@ -364,13 +386,17 @@ void Conv::Impl::finish(Pass& pass, Layout& b_layout) {
     }
   pass.a_source = same ? Pass::ASource::Weight : transposed ? Pass::ASource::WeightTransposed : Pass::ASource::Gather;
   if (pass.a_source == Pass::ASource::Gather) pass.a_index_t = int_tensor(ctx, pass.a_index);
+  if (pass.k_list) {  // after the column starts: the list's length, then its texels
+    pass.b_start.push_back(int32_t(pass.k_texels.size()));
+    pass.b_start.insert(pass.b_start.end(), pass.k_texels.begin(), pass.k_texels.end());
+  }
   pass.b_start_t = int_tensor(ctx, pass.b_start);
-  pass.a_index.clear(), pass.b_start.clear();
+  pass.a_index.clear(), pass.b_start.clear(), pass.k_texels.clear();
   ConvPush& p = pass.push;
   p.M = int32_t(pass.M), p.N = int32_t(pass.N), p.K = int32_t(pass.K), p.ldb = 0;
   p.lda = int32_t(pass.a_source == Pass::ASource::WeightTransposed ? pass.M : pass.lda);
   p.ldc = int32_t(pass.N), p.alpha = 1.0f;
-  p.k_chunk = int32_t(pass.split > 1 ? pass.k_chunk : round4(pass.K) + 64);
+  p.k_chunk = int32_t(pass.split > 1 ? pass.k_chunk : round4(pass.K) + 64);  // one slice: past any K or list
   if (!pass.grid) p.ob = int32_t(pass.M * pass.N);  // between split-K slices
 }
 
@@ -439,7 +465,7 @@ void Conv::Impl::run(Recorder& rec, const Pass& pass, const Tensor& w, const Ten
 // take; `stem` + "_texel" / "_tiled" names it in profiles.
 void Conv::Impl::core(Recorder& rec, const std::string& stem, const Pass& pass, uint32_t ta, uint32_t grid, uint32_t bias,
                       std::initializer_list<Arg> args, const ConvPush& push) const {
-  const uint32_t tb = pass.trans_b ? 1 : 0, il = pass.interleaved ? 1 : 0, phased = pass.phases > 1 ? 1 : 0;
+  const uint32_t tb = pass.trans_b ? 1 : 0, il = pass.interleaved ? 1 : 0, phased = pass.phases > 1 ? 1 : 0, kl = pass.k_list ? 1 : 0;
   const std::vector<BindingKind> kinds{texel() ? BindingKind::Texel : BindingKind::Storage,
                                        texel() ? BindingKind::Texel : BindingKind::Storage, BindingKind::Storage,
                                        BindingKind::Storage, BindingKind::Storage};
@@ -447,7 +473,7 @@ void Conv::Impl::core(Recorder& rec, const std::string& stem, const Pass& pass, 
   uint32_t rows, cols;
   if (texel()) {
     const TexelBlock t = texel_block(pass.M, pass.N);
-    spec = {t.wx, t.wy, ta, tb, t.tm, t.tg, 0, grid, bias, il, phased}, rows = t.rows(), cols = t.columns();
+    spec = {t.wx, t.wy, ta, tb, t.tm, t.tg, 0, grid, bias, il, phased, kl}, rows = t.rows(), cols = t.columns();
   } else {
     spec = {kTiledLocal, kTiledLocal, ta, tb, kTiledBlock, kTiledBlock, kTiledK, grid, bias, il, phased}, rows = cols = kTiledBlock;
   }

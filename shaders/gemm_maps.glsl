@@ -24,12 +24,22 @@ int b_texel_column(int t) { return INTERLEAVED ? tab[table_base() + p.K + t] : t
 int a_offset() { return p.a_off + (PHASED ? int(gl_WorkGroupID.z) * p.M * p.lda : 0); }
 int k_begin() { return PHASED ? 0 : int(gl_WorkGroupID.z) * p.k_chunk; }
 int k_end() { return min(p.K, k_begin() + p.k_chunk); }
+// K_LIST (gemm_texel, with TRANS_B: a convolution's weight pass): the K loop's steps of one
+// texel (4 elements of K) run over a list in the table after the N column starts, its length
+// first, k_chunk entries per slice of gl_WorkGroupID.z; the texels left out are zero in A.
+layout(constant_id = 11) const bool K_LIST = false;
+int step_begin() { return K_LIST ? int(gl_WorkGroupID.z) * p.k_chunk : k_begin() / 4; }
+int step_end() { return K_LIST ? min(tab[p.N], step_begin() + p.k_chunk) : (k_end() + 3) / 4; }
+int step_texel(int j) { return K_LIST ? tab[p.N + 1 + j] : j; }
 #else
 #define B_START(i, ld) ((i) * (ld))
 int b_texel_column(int t) { return t; }
 int a_offset() { return p.a_off; }
 int k_begin() { return 0; }
 int k_end() { return p.K; }
+int step_begin() { return 0; }
+int step_end() { return (p.K + 3) / 4; }
+int step_texel(int j) { return j; }
 #endif
 
 // Where column n of C is stored: the offset of (0, n), rows a row_stride() apart; -1 when the

@@ -53,9 +53,9 @@ void main() {
   vec4 acc[TM][TG];
   [[unroll]] for (int i = 0; i < TM; ++i)[[unroll]] for (int g = 0; g < TG; ++g) acc[i][g] = vec4(0);
 
-  const int s_end = (k_end() + 3) / 4;
-  for (int s = k_begin() / 4; s < s_end; ++s) {
-    const int k = 4 * s;
+  const int j_end = step_end();
+  for (int j = step_begin(); j < j_end; ++j) {
+    const int s = step_texel(j), k = 4 * s;
     vec4 a[TM];     // a[i][c] = op(A)[m_i][k + c]
     vec4 b[4][TG];  // b[c][g] = op(B)[k + c][group g]
     // The TM A texels of this step: row t's (k..k+3) without TRANS_A; with it, row
