@@ -46,8 +46,13 @@ struct TexelBlock {
   uint32_t columns() const { return wx * 4 * tg; }
 };
 TexelBlock texel_block(int64_t M, int64_t N) {
-  // 32 columns a workgroup when N is at most 32 (a linear layer's batch, say).
-  if (M > 16) return {N <= 32 ? 2u : 8u, 4, 32, 4};
+  // 32 columns a workgroup when N is at most 32 (a linear layer's batch, say); 96 (TG 3) when
+  // 128 would compute at least 8/7 as many: the transposed convolutions from 2^3 have N = 192
+  // (24 samples x 8 points), of which 128-column rows computed 256.
+  if (M > 16) {
+    const auto padded = [&](int64_t cols) { return (N + cols - 1) / cols * cols; };
+    return {N <= 32 ? 2u : 8u, 4, 32, N > 32 && 8 * padded(96) <= 7 * padded(128) ? 3u : 4u};
+  }
   const uint32_t tm = M <= 4 ? 4 : M <= 8 ? 8 : 16;
   return {N <= 64 ? 2u : 8u, 1, tm, 8};
 }

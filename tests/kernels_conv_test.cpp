@@ -83,6 +83,7 @@ const Case kCases[] = {
     {ConvSpec::conv3d(3, 2, 1), {4, 3, 5, 6, 7}, 2, false},
     {ConvSpec::conv_transpose3d(4, 2, 1), {8, 4, 3, 3, 3}, 3, false},  // decoder
     {ConvSpec::conv_transpose3d(1), {12, 8, 4, 4, 4}, 1, true},         // decoder 8 -> 1
+    {ConvSpec::conv_transpose3d(4, 2, 1), {8, 24, 2, 2, 2}, 20, true},  // decoder from 2^3: 96-column rows
 };
 
 }  // namespace
