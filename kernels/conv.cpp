@@ -154,12 +154,20 @@ struct Conv::Impl {
   bool bwd_zero_first = false;
   Tensor scratch_x, scratch_gy, scratch_w, scratch_partial;
   mutable BufferRange x_layout_of;  // the tensor scratch_x last received the layout of
+  // Backward-data as a scatter instead of phases (plan_scatter()): one GEMM into every tap's
+  // contribution, scratch_cols, summed onto the input grid by col2im.comp.
+  bool use_scatter = false;
+  Layout scatter_layout;
+  Pass scatter;
+  Tensor scratch_cols;
 
   bool texel() const { return variant == GemmVariant::Texel; }
   void plan();
   void compact_columns(Pass& pass, const Layout& l, const Axes& lo, const Axes& box) const;
   void finish(Pass& pass, Layout& b_layout);
   void merge_phases(std::vector<Pass>& phases, Layout& b_layout);
+  bool plan_scatter(int64_t gathered);
+  void col2im(Recorder& rec, const Tensor& gx, const Tensor& bias) const;
   void to_read_units(std::vector<int32_t>& starts, const Layout& b_layout) const;
   std::string shapes() const;
   void check(const char* pass, const char* what, const Tensor& t, const Shape& want) const;
@@ -276,7 +284,12 @@ void Conv::Impl::plan() {
     }
     bwd.push_back(std::move(pass));
   }
-  merge_phases(bwd, Y);
+  int64_t gathered = 0;  // the weights the stride phases gather
+  for (const Pass& q : bwd) gathered += q.M * q.lda;
+  if (phases > 1 && plan_scatter(gathered))
+    bwd.clear(), bwd_zero_first = false;
+  else
+    merge_phases(bwd, Y);
 
   // Backward-weight: gw[co][ci, k] = sum over (b, o) of gy[b][co][o] x[b][ci][s o - p + d k]:
   // K runs over the forward grid, gy laid out densely on it (zero off the outputs), and
@@ -316,11 +329,73 @@ void Conv::Impl::plan() {
   finish(wgt, X);
 
   scratch_x = Tensor::empty(ctx, {X.floats()});
-  scratch_gy = Tensor::empty(ctx, {std::max(Y.floats(), D.floats())});
+  scratch_gy = Tensor::empty(ctx, {std::max({Y.floats(), D.floats(), use_scatter ? scatter_layout.floats() : 0})});
   int64_t wfloats = fwd.M * fwd.lda;
   for (const Pass& p : bwd) wfloats = std::max(wfloats, p.phases * p.M * p.lda);
+  if (use_scatter) wfloats = std::max(wfloats, scatter.M * scatter.lda);  // gathered when M is not whole texels
   scratch_w = Tensor::empty(ctx, {wfloats});
   if (wgt.split > 1) scratch_partial = Tensor::empty(ctx, {wgt.split * wgt.M * wgt.N});
+}
+
+// Backward-data as a scatter: cols[(ci, k)][(b, o)] = sum over co of w[co][ci][k] gy[b][co][o],
+// one GEMM whose A is the weight as stored (K x M: no gather) and whose B is gy laid out
+// without padding or phases, then col2im.comp adds up each input's taps. The MACs are those of
+// the stride phases (they multiply the padding of small grids, the scatter computes the taps
+// that fall outside the input); the intermediate is cols instead of the gathered weights, so
+// a strided pass takes the scatter when cols is no larger than those. The decoder's transposed
+// convolution from 2^3 does (0.8 M floats of cols against 1 M of weights: its forward went from
+// 20.0-20.6 to 15.2-17.1 ms, bench/RESULTS.md), the one from 4^3 does not (6.3 M against 0.5 M:
+// 49 against 58 ms), and the paper decoder's first layer, whose gathered weights could not be
+// bound at all, runs.
+bool Conv::Impl::plan_scatter(int64_t gathered) {
+  const Geometry& G = g;
+  const int64_t taps = prod(G.k);
+  Layout& S = scatter_layout;
+  S.extent = G.out, S.g = G.out, S.channels = G.cout, S.batch = G.batch;
+  S.interleave = texel() && interleaves(G.batch);
+  S.cs = S.interleave ? S.slots() * S.g3() : round4(S.batch * S.g3());  // rows start on whole texels
+  S.len = G.cout * S.cs;
+  const int64_t M = G.cin * taps, N = S.slots() * S.g3();
+  // col2im.comp takes dilation 1 and reads cols through one texel view.
+  const bool fits = G.d[0] == 1 && G.d[1] == 1 && G.d[2] == 1 && uint64_t(M * N) <= ctx.profile().max_texel_buffer_elements &&
+                    M * N * 4 <= int64_t(64) << 20;
+  if (!fits || M * N > gathered) return false;
+  Pass& P = scatter;
+  P.M = M, P.K = G.cout, P.N = N, P.lda = round4(P.K);
+  P.trans_b = false, P.grid = false, P.interleaved = S.interleave;
+  P.a_index.assign(size_t(P.M * P.lda), -1);
+  for (int64_t m = 0; m < P.M; ++m)
+    for (int64_t k = 0; k < P.K; ++k) P.a_index[size_t(m * P.lda + k)] = int32_t(k * P.M + m);  // w[co = k][m]
+  for (int64_t co = 0; co < G.cout; ++co) P.b_start.push_back(int32_t(S.offset(co, {}, {0, 0, 0})));
+  if (S.interleave) compact_columns(P, S, {0, 0, 0}, G.out);
+  finish(P, S);
+  scratch_cols = Tensor::empty(ctx, {M * N});
+  use_scatter = true;
+  return true;
+}
+
+void Conv::Impl::col2im(Recorder& rec, const Tensor& gx, const Tensor& bias) const {
+  const bool il = scatter_layout.interleave;
+  AlignedArg c = texel_arg(scratch_cols, il ? BindingKind::Texel : BindingKind::TexelScalar), d = aligned_arg(gx, Access::Write);
+  AlignedArg b = bias.defined() ? aligned_arg(bias, Access::Read) : d;
+  struct {
+    FastDivisor div_x, div_y, div_z, div_c;
+    int32_t total, channels, n_cols, g3;
+    int32_t in[3], grid[3], k[3], s[3], p[3];
+    int32_t cols_off, dst_off, bias_off, batch;
+  } p{};
+  // Interleaved, an invocation sums four samples: it counts results of groups of four.
+  p.total = int32_t(il ? scatter_layout.slots() / 4 * (gx.numel() / g.batch) : gx.numel());
+  p.channels = int32_t(g.cin), p.n_cols = int32_t(scatter.N), p.g3 = int32_t(scatter_layout.g3()), p.batch = int32_t(g.batch);
+  for (int a = 0; a < 3; ++a)
+    p.in[a] = int32_t(g.in[a]), p.grid[a] = int32_t(g.out[a]), p.k[a] = int32_t(g.k[a]), p.s[a] = int32_t(g.s[a]), p.p[a] = int32_t(g.p[a]);
+  p.cols_off = int32_t(c.offset), p.dst_off = int32_t(d.offset), p.bias_off = int32_t(b.offset);
+  p.div_x = fast_divisor(uint32_t(g.in[2])), p.div_y = fast_divisor(uint32_t(g.in[1])), p.div_z = fast_divisor(uint32_t(g.in[0]));
+  p.div_c = fast_divisor(uint32_t(g.cin));
+  auto grid = grid_1d(ctx, uint64_t(p.total), 256);
+  rec.dispatch(pipeline(ctx, "col2im", "col2im", {il ? BindingKind::Texel : BindingKind::TexelScalar, BindingKind::Storage, BindingKind::Storage},
+                        {256, il ? 1u : 0u, bias.defined() ? 1u : 0u}, sizeof p),
+               {c.arg, d.arg, b.arg}, p, grid.x, grid.y);
 }
 
 // An interleaved pass over the box of its grid points [lo, lo + box) only (gemm_maps.glsl): its
@@ -503,6 +578,12 @@ void Conv::Impl::eq_backward(Recorder& rec, const Tensor& gy, const Tensor& w, c
     if (bias.defined()) fail(spec.describe(), "a bias with phases no tap reaches is not supported");
     fill(rec, gx, 0.0f);
   }
+  if (use_scatter) {
+    regrid(rec, scatter_layout, gy, scratch_gy);
+    run(rec, scatter, w, scratch_gy, scratch_cols, Tensor(), 0.0f);
+    col2im(rec, gx, bias);
+    return;
+  }
   regrid(rec, gy_phase_layout, gy, scratch_gy);
   for (const Pass& pass : bwd) run(rec, pass, w, scratch_gy, gx, bias, 0.0f);
 }
@@ -586,7 +667,7 @@ const Shape& Conv::weight_shape() const { return impl_->w_shape; }
 uint64_t Conv::largest_binding_bytes() const {
   const Impl& m = *impl_;
   uint64_t most = std::max({uint64_t(shape_numel(m.in_shape)), uint64_t(shape_numel(m.out_shape)), uint64_t(shape_numel(m.w_shape))}) * 4;
-  for (const Tensor* t : {&m.scratch_x, &m.scratch_gy, &m.scratch_w, &m.scratch_partial})
+  for (const Tensor* t : {&m.scratch_x, &m.scratch_gy, &m.scratch_w, &m.scratch_partial, &m.scratch_cols})
     if (t->defined()) most = std::max(most, t->bytes());
   return most;
 }

@@ -84,6 +84,11 @@ const Case kCases[] = {
     {ConvSpec::conv_transpose3d(4, 2, 1), {8, 4, 3, 3, 3}, 3, false},  // decoder
     {ConvSpec::conv_transpose3d(1), {12, 8, 4, 4, 4}, 1, true},         // decoder 8 -> 1
     {ConvSpec::conv_transpose3d(4, 2, 1), {8, 24, 2, 2, 2}, 20, true},  // decoder from 2^3: 96-column rows
+    // Strided backward-data as a scatter and col2im (few samples against many channels).
+    {ConvSpec::conv_transpose3d(4, 2, 1), {4, 32, 2, 2, 2}, 6, true},   // interleaved
+    {ConvSpec::conv_transpose3d(4, 2, 1), {1, 8, 2, 2, 2}, 6, true},
+    {ConvSpec::conv_transpose3d(3, 2, 1, 1), {2, 40, 2, 3, 2}, 4, false},
+    {ConvSpec::conv3d(4, 2, 1), {1, 2, 4, 4, 4}, 16, true},
 };
 
 }  // namespace
@@ -94,14 +99,16 @@ TEST_CASE("Convolutions match the CPU reference in all three passes", "[kernels]
 }
 
 TEST_CASE("Convolutions read and write views at any offset", "[kernels][conv]") {
-  // A weight that is the GEMM's A as it is (1 x 1) is read in place when aligned and copied
-  // when not; gathered ones (3 x 3) are read through the table either way.
+  // A weight that is the GEMM's A as it is (1 x 1, or a scatter's transposed A) is read in
+  // place when aligned and copied when not; gathered ones (3 x 3) are read through the table
+  // either way.
   for (auto v : {GemmVariant::Texel, GemmVariant::Tiled})
     for (int64_t offset : {1, 4, 6}) {
       check_conv(ConvSpec::conv2d(1), {3, 8, 5, 5}, 4, true, v, offset);
       check_conv(ConvSpec::conv3d(3, 1, 1), {2, 3, 6, 5, 7}, 4, true, v, offset);
       check_conv(ConvSpec::conv_transpose3d(4, 2, 1), {1, 5, 4, 4, 4}, 6, true, v, offset);
       check_conv(ConvSpec::conv3d(3, 1, 1), {8, 3, 4, 5, 3}, 4, true, v, offset);  // interleaved
+      check_conv(ConvSpec::conv_transpose3d(4, 2, 1), {4, 32, 2, 2, 2}, 6, true, v, offset);  // scatter, weight as A
     }
 }
 
