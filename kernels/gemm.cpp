@@ -56,7 +56,7 @@ void gemm(Recorder& rec, bool ta, bool tb, float alpha, const Tensor& A, const T
     GemmPush push{int32_t(M), int32_t(N), int32_t(K), int32_t(a.size(1)), int32_t(b.size(1)), int32_t(N), alpha, beta,
                   int32_t(ga.offset), int32_t(gb.offset), int32_t(gc.offset)};
     // 8 lanes along N fill lavapipe's 8-wide SIMD; 4 x 8 invocations, each 32 x 16 of C.
-    const uint32_t WX = 8, WY = 4, TM = 32, TN = getenv("XTN") ? atoi(getenv("XTN")) : 16;
+    constexpr uint32_t WX = 8, WY = 4, TM = 32, TN = 16;
     auto& p = pipeline(ctx, "gemm_texel", "gemm_texel", {BindingKind::Texel, BindingKind::Texel, BindingKind::Storage},
                        {WX, WY, ta_u, tb_u, TM, TN / 4}, sizeof push);
     rec.dispatch(p, {ga.arg, gb.arg, gc.arg}, push, uint32_t((N + WX * TN - 1) / (WX * TN)), uint32_t((M + WY * TM - 1) / (WY * TM)));
