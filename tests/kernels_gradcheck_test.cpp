@@ -128,6 +128,8 @@ TEST_CASE("Convolution and linear gradients match finite differences", "[kernels
   check_conv(ConvSpec::conv_transpose3d(4, 2, 1), {1, 3, 2, 3, 2}, 2, true);
   check_conv(ConvSpec::conv_transpose3d(1), {2, 4, 2, 2, 3}, 1, true);
   check_conv(ConvSpec::conv_transpose3d(3, 2, 1, 1), {1, 2, 2, 3, 2}, 2, false);
+  check_conv(ConvSpec::conv_transpose3d(4, 2, 1), {1, 8, 2, 2, 2}, 2, true);  // forward as a scatter and col2im
+  check_conv(ConvSpec::conv3d(4, 2, 1), {1, 2, 4, 4, 4}, 16, true);           // backward-data as a scatter
 
   Context& ctx = test::context();
   Linear lin(ctx, 3, 11, 5);
