@@ -7,9 +7,10 @@
 // it, i + pad = stride * o + k with 0 <= o < grid per axis (dilation 1), plus bias[c]:
 //   dst[b][c][i] = bias[c] + sum cols[(c, t)][column(b, o)].
 // column(b, o) is b * g3 + o, or with INTERLEAVE (samples side by side in fours)
-// 4 (b / 4 * g3 + o) + b % 4: then an invocation sums four samples at once, as vec4 texels.
-// Per axis the taps are k = r, r + s, ... with r = (i + pad) % s, reaching
-// o = (i + pad) / s - j: no arrays (llvmpipe spills them to memory), no division in the loops.
+// 4 (b / 4 * g3 + o) + b % 4: then an invocation sums four samples at once, as vec4 texels
+// (one sample per invocation read through storage or R32F texels cost the 2^3 forward about
+// 5 ms of its 19-20; four per vec4 texel, about 1). Per axis the taps are k = r, r + s, ... with
+// r = (i + pad) % s, reaching o = (i + pad) / s - j: no division in the loops.
 #include "common.glsl"
 layout(local_size_x_id = 0) in;
 layout(constant_id = 1) const bool INTERLEAVE = false;
