@@ -363,9 +363,15 @@ bool Conv::Impl::plan_scatter(int64_t gathered) {
   Pass& P = scatter;
   P.M = M, P.K = G.cout, P.N = N, P.lda = round4(P.K);
   P.trans_b = false, P.grid = false, P.interleaved = S.interleave;
-  P.a_index.assign(size_t(P.M * P.lda), -1);
-  for (int64_t m = 0; m < P.M; ++m)
-    for (int64_t k = 0; k < P.K; ++k) P.a_index[size_t(m * P.lda + k)] = int32_t(k * P.M + m);  // w[co = k][m]
+  // A is the weight as stored (K x M): read in place, or gathered where the texel variant
+  // needs whole texels of M and M is not a multiple of 4.
+  if (!texel() || P.M % 4 == 0) {
+    P.a_source = Pass::ASource::WeightTransposed;
+  } else {
+    P.a_index.assign(size_t(P.M * P.lda), -1);
+    for (int64_t m = 0; m < P.M; ++m)
+      for (int64_t k = 0; k < P.K; ++k) P.a_index[size_t(m * P.lda + k)] = int32_t(k * P.M + m);  // w[co = k][m]
+  }
   for (int64_t co = 0; co < G.cout; ++co) P.b_start.push_back(int32_t(S.offset(co, {}, {0, 0, 0})));
   if (S.interleave) compact_columns(P, S, {0, 0, 0}, G.out);
   finish(P, S);
@@ -455,17 +461,20 @@ void Conv::Impl::finish(Pass& pass, Layout& b_layout) {
   if (pass.phases == 1) to_read_units(pass.b_start, b_layout);  // merge_phases() converted its phases
   for (int64_t v : {pass.M, pass.N, pass.K, pass.lda, int64_t(b_layout.floats())})
     if (v > INT32_MAX / 2) fail(spec.describe(), "too large for 32-bit indexing (" + shapes() + ")");
-  // (The weight pass has no table: its A is the output gradient.)
+  // (The weight pass has no table: its A is the output gradient. A scatter's planner sets its
+  // A source itself: the weight, transposed.)
   const bool table = !pass.a_index.empty() && pass.phases == 1;  // merged phases always gather
-  bool same = table && pass.lda == pass.K, transposed = table && (!texel() || pass.M % 4 == 0);  // texel: whole texels
-  for (int64_t m = 0; m < pass.M && (same || transposed); ++m)
-    for (int64_t k = 0; k < pass.lda; ++k) {
-      const int32_t ix = pass.a_index[size_t(m * pass.lda + k)];
-      same = same && ix == int32_t(m * pass.K + k);
-      transposed = transposed && ix == (k < pass.K ? int32_t(k * pass.M + m) : -1);
-    }
-  pass.a_source = same ? Pass::ASource::Weight : transposed ? Pass::ASource::WeightTransposed : Pass::ASource::Gather;
-  if (pass.a_source == Pass::ASource::Gather) pass.a_index_t = int_tensor(ctx, pass.a_index);
+  if (table) {
+    bool same = pass.lda == pass.K, transposed = !texel() || pass.M % 4 == 0;  // texel: whole texels
+    for (int64_t m = 0; m < pass.M && (same || transposed); ++m)
+      for (int64_t k = 0; k < pass.lda; ++k) {
+        const int32_t ix = pass.a_index[size_t(m * pass.lda + k)];
+        same = same && ix == int32_t(m * pass.K + k);
+        transposed = transposed && ix == (k < pass.K ? int32_t(k * pass.M + m) : -1);
+      }
+    pass.a_source = same ? Pass::ASource::Weight : transposed ? Pass::ASource::WeightTransposed : Pass::ASource::Gather;
+  }
+  if (pass.a_source == Pass::ASource::Gather && !pass.a_index.empty()) pass.a_index_t = int_tensor(ctx, pass.a_index);
   if (pass.k_list) {  // after the column starts: the list's length, then its texels
     pass.b_start.push_back(int32_t(pass.k_texels.size()));
     pass.b_start.insert(pass.b_start.end(), pass.k_texels.begin(), pass.k_texels.end());

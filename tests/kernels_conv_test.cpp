@@ -87,7 +87,7 @@ const Case kCases[] = {
     // Strided backward-data as a scatter and col2im (few samples against many channels).
     {ConvSpec::conv_transpose3d(4, 2, 1), {4, 32, 2, 2, 2}, 6, true},   // interleaved
     {ConvSpec::conv_transpose3d(4, 2, 1), {1, 8, 2, 2, 2}, 6, true},
-    {ConvSpec::conv_transpose3d(3, 2, 1, 1), {2, 40, 2, 3, 2}, 4, false},
+    {ConvSpec::conv_transpose3d(3, 2, 1, 1), {2, 40, 2, 3, 2}, 3, false},  // M = 3 x 27: the texel variant gathers A
     {ConvSpec::conv3d(4, 2, 1), {1, 2, 4, 4, 4}, 16, true},
 };
 
