@@ -21,6 +21,8 @@ bool Suite::wanted(const std::string& name, const std::string& pass) const {
   return std::regex_search(name + ":" + pass, opts_.filter);
 }
 
+bool Suite::shape_wanted(const std::string& shape) const { return std::regex_search(shape, opts_.shape); }
+
 bool Suite::wanted(const std::string& name, std::initializer_list<const char*> passes) const {
   for (const char* p : passes)
     if (wanted(name, p)) return true;

@@ -31,6 +31,7 @@ struct Result {
 struct Options {
   int runs = 7;
   std::regex filter{".*"};
+  std::regex shape{".*"};  // of the shape text a result prints
 };
 
 // Median milliseconds of `runs` calls of `fn` after one warm-up call.
@@ -43,6 +44,7 @@ class Suite {
   const Options& options() const { return opts_; }
   bool wanted(const std::string& name, const std::string& pass) const;
   bool wanted(const std::string& name, std::initializer_list<const char*> passes) const;  // any of them
+  bool shape_wanted(const std::string& shape) const;
   void add(Result r);  // prints a line and keeps the result
   // A benchmark the device cannot run (a buffer over its limits, say): printed and listed in
   // the JSON's "skipped" with the reason, and the suite goes on.

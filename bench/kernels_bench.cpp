@@ -34,7 +34,7 @@ std::vector<float> random_vector(int64_t n, uint32_t seed) {
 // arithmetic for GFLOP/s (either may be 0).
 void time_pass(Suite& s, const std::string& name, const char* pass, const std::string& shape, double flops, double bytes,
                const std::function<void(Recorder&)>& device, const char* ref_name, const std::function<void()>& cpu) {
-  if (!s.wanted(name, pass)) return;
+  if (!s.wanted(name, pass) || !s.shape_wanted(shape)) return;
   Recorder rec(s.context());
   const int runs = s.options().runs;
   double ms;

@@ -34,21 +34,37 @@ std::string ConvSpec::describe() const {
 
 namespace {
 
-// The texel variant's block: WY x WX invocations of TM rows x 4 TG columns each. 32 x 16 is
-// the fastest block on products with many rows (bench/RESULTS.md); a product with few (a
-// convolution to 1-16 channels: the decoder's last layers, the fusion's score net, the
-// refiner's narrow layers) takes the smallest TM of 4, 8, 16 that covers M and wider rows of
-// columns instead, so the block is not mostly padding. (Few sizes, not one per M: each is
-// another llvmpipe compile, 5-45 s.)
+// The texel variant's block: WY x WX invocations of TM rows x 4 TG columns each (lanes along
+// K with lanes_k: gemm_texel.glsl's LANES_K). 32 x 16 is the fastest block on products with
+// many rows (bench/RESULTS.md); a product with few (a convolution to 1-16 channels: the
+// decoder's last layers, the fusion's score net, the refiner's narrow layers) takes the
+// smallest TM of 4, 8, 16 that covers M and wider rows of columns instead, so the block is not
+// mostly padding. (Few sizes, not one per M: each is another llvmpipe compile, 5-45 s.)
 struct TexelBlock {
   uint32_t wx, wy, tm, tg;
+  bool lanes_k = false;
   uint32_t rows() const { return wy * tm; }
-  uint32_t columns() const { return wx * 4 * tg; }
+  uint32_t columns() const { return (lanes_k ? 1 : wx) * 4 * tg; }
 };
-TexelBlock texel_block(int64_t M, int64_t N) {
-  // 32 columns a workgroup when N is at most 32 (a linear layer's batch, say); 96 (TG 3) when
-  // 128 would compute at least 8/7 as many: the transposed convolutions from 2^3 have N = 192
-  // (24 samples x 8 points), of which 128-column rows computed 256.
+TexelBlock texel_block(int64_t M, int64_t N, int64_t K, bool trans_a, uint32_t subgroup) {
+  // A few columns and a long K (a linear layer's batch, a convolution at batch 1 on 2^3): one
+  // invocation holds every column and the 8 lanes of a workgroup, one subgroup on lavapipe
+  // (devices with other subgroup sizes keep the blocks below), split K, so that they read
+  // consecutive texels of A's rows. Lanes along N (below) computed 32 columns for N = 8 and read
+  // A rows K apart: 4-12 GFLOP/s where the core reaches 30.
+  if (M > 16 && N <= 32 && K >= 1024) {
+    const uint32_t tg = uint32_t(N + 3) / 4;
+    // Rows per invocation, measured (bench/RESULTS.md): with A stored K x M each lane reads TM
+    // consecutive elements of a row, so more rows read longer runs: 64 for up to 8 columns (the
+    // paper decoder's first layer: 62-66 ms against 90 with 32), 32 for more (the linear layer's
+    // 24: 28 ms against 37 with 64 and 36 with 16); with A stored M x K, 16 for more than 8
+    // columns (19.5-19.9 ms against 20.8-25.0 with 32), else 32.
+    const uint32_t tm = trans_a ? (tg <= 2 ? 64 : 32) : (tg <= 2 ? 32 : 16);
+    if (subgroup == 8) return {8, 1, tm, tg, true};
+  }
+  // 32 columns a workgroup when N is at most 32; 96 (TG 3) when 128 would compute at least 8/7
+  // as many: the transposed convolutions from 2^3 have N = 192 (24 samples x 8 points), of which
+  // 128-column rows computed 256.
   if (M > 16) {
     const auto padded = [&](int64_t cols) { return (N + cols - 1) / cols * cols; };
     return {N <= 32 ? 2u : 8u, 4, 32, N > 32 && 8 * padded(96) <= 7 * padded(128) ? 3u : 4u};
@@ -162,6 +178,9 @@ struct Conv::Impl {
   Tensor scratch_cols;
 
   bool texel() const { return variant == GemmVariant::Texel; }
+  TexelBlock block(const Pass& pass) const {
+    return texel_block(pass.M, pass.N, pass.K, pass.a_source == Pass::ASource::WeightTransposed, ctx.profile().subgroup_size);
+  }
   void plan();
   void compact_columns(Pass& pass, const Layout& l, const Axes& lo, const Axes& box) const;
   void finish(Pass& pass, Layout& b_layout);
@@ -318,8 +337,9 @@ void Conv::Impl::plan() {
   }
   // Split K over workgroups when the output alone would leave the device idle; slices of 64
   // elements (16 texels) at least.
-  const int64_t bm = texel() ? texel_block(wgt.M, wgt.N).rows() : kTiledBlock;
-  const int64_t bn = texel() ? texel_block(wgt.M, wgt.N).columns() : kTiledBlock;
+  const TexelBlock wgt_block = block(wgt);
+  const int64_t bm = texel() ? wgt_block.rows() : kTiledBlock;
+  const int64_t bn = texel() ? wgt_block.columns() : kTiledBlock;
   const int64_t groups = ((wgt.M + bm - 1) / bm) * ((wgt.N + bn - 1) / bn);
   const int64_t want = ctx.profile().type == DeviceType::Cpu ? 16 : 256;
   const int64_t k_len = wgt.k_list ? int64_t(wgt.k_texels.size()) : wgt.K, unit = wgt.k_list ? 16 : 64;
@@ -551,7 +571,8 @@ void Conv::Impl::run(Recorder& rec, const Pass& pass, const Tensor& w, const Ten
 }
 
 // The implicit-GEMM dispatch of one pass, in the variant and block this device and its M, N
-// take; `stem` + "_texel" / "_tiled" names it in profiles.
+// take, over the push constants' M rows (a slice of the pass's); `stem` + "_texel" / "_tiled"
+// names it in profiles.
 void Conv::Impl::core(Recorder& rec, const std::string& stem, const Pass& pass, uint32_t ta, uint32_t grid, uint32_t bias,
                       std::initializer_list<Arg> args, const ConvPush& push) const {
   const uint32_t tb = pass.trans_b ? 1 : 0, il = pass.interleaved ? 1 : 0, phased = pass.phases > 1 ? 1 : 0, kl = pass.k_list ? 1 : 0;
@@ -561,15 +582,18 @@ void Conv::Impl::core(Recorder& rec, const std::string& stem, const Pass& pass, 
   std::vector<uint32_t> spec;
   uint32_t rows, cols;
   if (texel()) {
-    const TexelBlock t = texel_block(pass.M, pass.N);
-    spec = {t.wx, t.wy, ta, tb, t.tm, t.tg, 0, grid, bias, il, phased, kl}, rows = t.rows(), cols = t.columns();
+    const TexelBlock t = block(pass);
+    // Dense C in whole vec4s (gemm_texel.glsl's C_VEC4): the weight passes, a scatter's columns.
+    const uint32_t c_vec4 = !grid && push.N % 4 == 0 && push.c_off % 4 == 0 ? 1 : 0;
+    spec = {t.wx, t.wy, ta, tb, t.tm, t.tg, 0, grid, bias, il, phased, kl, t.lanes_k ? 1u : 0u, c_vec4};
+    rows = t.rows(), cols = t.columns();
   } else {
     spec = {kTiledLocal, kTiledLocal, ta, tb, kTiledBlock, kTiledBlock, kTiledK, grid, bias, il, phased}, rows = cols = kTiledBlock;
   }
   const std::string shader = texel() ? "conv_texel" : "conv_tiled";
   auto& pl = pipeline(ctx, shader, stem + (texel() ? "_texel" : "_tiled"), kinds, spec, sizeof push);
   rec.dispatch(pl, std::span<const Arg>(args.begin(), args.size()), &push, sizeof push,
-               uint32_t((pass.N + cols - 1) / cols), uint32_t((pass.M + rows - 1) / rows), uint32_t(std::max(pass.split, pass.phases)));
+               uint32_t((pass.N + cols - 1) / cols), uint32_t((push.M + rows - 1) / rows), uint32_t(std::max(pass.split, pass.phases)));
 }
 
 void Conv::Impl::lay_out_x(Recorder& rec, const Tensor& x) const {
@@ -608,13 +632,21 @@ void Conv::Impl::eq_weight(Recorder& rec, const Tensor& x, const Tensor& gy, con
   const BindingKind ab = tx ? BindingKind::Texel : BindingKind::Storage;
   AlignedArg ga = aligned_arg(dense, Access::Read, ab), gb = aligned_arg(scratch_x, Access::Read, ab);
   const bool split = wgt.split > 1;
-  Tensor dst = split ? scratch_partial : gw;
-  AlignedArg gc = aligned_arg(dst, split ? Access::Write : Access::ReadWrite);
   AlignedArg gt = aligned_arg(wgt.b_start_t, Access::Read);
-  ConvPush p = wgt.push;
-  p.beta = split ? 0.0f : (accumulate ? 1.0f : 0.0f);
-  p.a_off = int32_t(ga.offset), p.b_off = int32_t(gb.offset), p.c_off = int32_t(gc.offset), p.bias_off = 0;
-  core(rec, "conv_weight", wgt, 0, 0, 0, {ga.arg, gb.arg, gc.arg, gt.arg, gt.arg}, p);
+  // A gradient larger than a storage binding (the paper decoder's first layer: 2048 x 512 x 64
+  // floats, 256 MiB against lavapipe's 128) is computed in slices of its rows (of gy's rows in
+  // A), each bound on its own. (Split K writes partial sums, not gw: it is not sliced.)
+  const int64_t max_rows = split ? wgt.M : std::max<int64_t>(1, int64_t(ctx.profile().max_storage_buffer_range / uint64_t(4 * wgt.N)));
+  for (int64_t r0 = 0; r0 < wgt.M; r0 += max_rows) {
+    const int64_t rows = std::min(max_rows, wgt.M - r0);
+    Tensor dst = split ? scratch_partial : gw.reshape({gw.numel()}).slice(r0 * wgt.N, (r0 + rows) * wgt.N);
+    AlignedArg gc = aligned_arg(dst, split ? Access::Write : Access::ReadWrite);
+    ConvPush p = wgt.push;
+    p.M = int32_t(rows);
+    p.beta = split ? 0.0f : (accumulate ? 1.0f : 0.0f);
+    p.a_off = int32_t(ga.offset + r0 * wgt.lda), p.b_off = int32_t(gb.offset), p.c_off = int32_t(gc.offset), p.bias_off = 0;
+    core(rec, "conv_weight", wgt, 0, 0, 0, {ga.arg, gb.arg, gc.arg, gt.arg, gt.arg}, p);
+  }
   if (split) sum_rows(rec, scratch_partial, gw, wgt.split, accumulate ? 1.0f : 0.0f);
 }
 

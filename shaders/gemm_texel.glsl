@@ -4,7 +4,9 @@
 // (storage-buffer loads are scalarised per lane), and there is no shared memory or barrier,
 // which cost more than they save there. DESIGN.md section 3.
 // Needs lda, ldb, a_off and b_off multiples of 4 (the host pads operands that are not); any
-// M, N, K. Lanes of a subgroup run along N so their B reads are contiguous.
+// M, N, K. Lanes of a subgroup run along N so their B reads are contiguous, or, with LANES_K,
+// along K.
+#extension GL_KHR_shader_subgroup_arithmetic : require
 #include "common.glsl"
 #include "gemm_push.glsl"
 layout(local_size_x_id = 0, local_size_y_id = 1) in;
@@ -13,6 +15,7 @@ layout(constant_id = 3) const bool TRANS_B = false;
 layout(binding = 0) uniform samplerBuffer A;
 layout(binding = 1) uniform samplerBuffer B;
 layout(binding = 2) buffer Cbuf { float C[]; };
+layout(binding = 2) buffer Cbuf4 { vec4 C4[]; };
 #include "gemm_maps.glsl"
 
 // The register block: TM rows x 4 TG columns of C per invocation. Larger than the register
@@ -20,6 +23,29 @@ layout(binding = 2) buffer Cbuf { float C[]; };
 // block saves: 32 x 16 measured fastest here (bench/RESULTS.md).
 layout(constant_id = 4) const int TM = 32;  // a multiple of 4
 layout(constant_id = 5) const int TG = 4;
+// LANES_K: the lanes along x (a whole subgroup: the host takes it only where the workgroup's
+// x is the subgroup size) share their rows and columns and split K, lane lx taking steps lx,
+// lx + wx, ...; their sums meet by subgroupAdd before the stores. For products of a few
+// columns and a long K (a linear layer's batch of 22, a convolution at batch 1 on 2^3): lanes
+// along N had nothing to do past N, and lanes along M read wx rows of A that lie K apart, where
+// lanes along K read one row's consecutive texels.
+layout(constant_id = 12) const bool LANES_K = false;
+// C_VEC4: C is dense in whole vec4s (no grid map; N, c_off and the slices' stride multiples of
+// 4, which the host checks), so each group of four columns is stored as one vec4: storage
+// stores go lane by lane on llvmpipe, and a weight pass over few positions (K = 8) was its
+// 256 MiB of scalar stores.
+layout(constant_id = 13) const bool C_VEC4 = false;
+
+// store_c() for the four columns from col (C_VEC4).
+void store_c4(int col, int m, vec4 v) {
+  const int idx = (col + m * row_stride()) / 4;
+  const vec4 prior = p.beta == 0.0 ? vec4(0) : p.beta * C4[idx];
+  vec4 r = fma(vec4(p.alpha), v, prior);
+#ifdef IMPLICIT
+  if (HAS_BIAS) r += bias[p.bias_off + m];
+#endif
+  C4[idx] = r;
+}
 
 // The texel index of A texel t of step s (k = 4 s); a macro, as arrays passed to functions
 // come out of glslang as invalid SPIR-V once their sizes are specialization constants.
@@ -29,7 +55,8 @@ void main() {
   const int lx = int(gl_LocalInvocationID.x), ly = int(gl_LocalInvocationID.y);
   const int wx = int(gl_WorkGroupSize.x);
   const int m0 = int(gl_WorkGroupID.y * gl_WorkGroupSize.y) * TM + ly * TM;
-  const int n0 = int(gl_WorkGroupID.x) * wx * 4 * TG;
+  const int lanes_n = LANES_K ? 1 : wx, lane_n = LANES_K ? 0 : lx;  // lanes and this lane along N
+  const int n0 = int(gl_WorkGroupID.x) * lanes_n * 4 * TG;
   const int lda4 = p.lda / 4, ldb4 = p.ldb / 4;
   // Rows of invocations wholly past M have nothing to store (lavapipe runs each row of 8
   // lanes as its own SIMD batch, so returning saves the whole batch).
@@ -42,7 +69,7 @@ void main() {
   [[unroll]] for (int i = 0; i < TM; ++i) arow[i] = min(m0 + i, p.M - 1) * lda4;
   [[unroll]] for (int j = 0; j < TM / 4; ++j) acol[j] = min(m0 / 4 + j, (p.M - 1) / 4);
   int ncol[TG];  // first column of each group
-  [[unroll]] for (int g = 0; g < TG; ++g) ncol[g] = n0 + g * wx * 4 + lx * 4;
+  [[unroll]] for (int g = 0; g < TG; ++g) ncol[g] = n0 + g * lanes_n * 4 + lane_n * 4;
   int bcol[TG];     // !TRANS_B: texel column of the group
   int brow[TG][4];  // TRANS_B: texel of (n, 0) for each column of the group
   [[unroll]] for (int g = 0; g < TG; ++g) {
@@ -54,7 +81,7 @@ void main() {
   [[unroll]] for (int i = 0; i < TM; ++i)[[unroll]] for (int g = 0; g < TG; ++g) acc[i][g] = vec4(0);
 
   const int j_end = step_end();
-  for (int j = step_begin(); j < j_end; ++j) {
+  for (int j = step_begin() + (LANES_K ? lx : 0); j < j_end; j += LANES_K ? wx : 1) {
     const int s = step_texel(j), k = 4 * s;
     vec4 a[TM];     // a[i][c] = op(A)[m_i][k + c]
     vec4 b[4][TG];  // b[c][g] = op(B)[k + c][group g]
@@ -101,6 +128,10 @@ void main() {
       acc[i][g] = fma(vec4(a[i][c]), b[c][g], acc[i][g]);
   }
 
+  if (LANES_K) {
+    [[unroll]] for (int i = 0; i < TM; ++i)[[unroll]] for (int g = 0; g < TG; ++g) acc[i][g] = subgroupAdd(acc[i][g]);
+  }
+
   int col[TG][4];
   [[unroll]] for (int g = 0; g < TG; ++g)[[unroll]] for (int q = 0; q < 4; ++q) {
     const int n = ncol[g] + q;
@@ -109,7 +140,14 @@ void main() {
   [[unroll]] for (int i = 0; i < TM; ++i) {
     const int m = m0 + i;
     if (m >= p.M) break;
-    [[unroll]] for (int g = 0; g < TG; ++g)[[unroll]] for (int q = 0; q < 4; ++q)
-      if (col[g][q] >= 0) store_c(col[g][q], m, acc[i][g][q]);
+    if (LANES_K && i % wx != lx) continue;  // every lane holds the sums: each stores its share of rows
+    [[unroll]] for (int g = 0; g < TG; ++g) {
+      if (C_VEC4) {
+        if (col[g][0] >= 0) store_c4(col[g][0], m, acc[i][g]);
+      } else {
+        [[unroll]] for (int q = 0; q < 4; ++q)
+          if (col[g][q] >= 0) store_c(col[g][q], m, acc[i][g][q]);
+      }
+    }
   }
 }

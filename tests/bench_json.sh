@@ -1,11 +1,14 @@
 #!/usr/bin/env bash
-# nvs-bench writes the documented JSON (a quick subset: the smallest GEMM and the latencies).
+# nvs-bench writes the documented JSON (a quick subset: the smallest GEMM and the latencies),
+# and --shape selects kernel benchmarks by their shape text.
 set -u
 bench=$1
-out=$(mktemp)
-trap 'rm -f "$out"' EXIT
+out=$(mktemp) one=$(mktemp) none=$(mktemp)
+trap 'rm -f "$out" "$one" "$none"' EXIT
 "$bench" --runs 3 --filter 'empty_dispatch|fma_peak' --json "$out" || exit 1
-python3 - "$out" <<'PY'
+"$bench" --runs 1 --filter '^relu:forward$' --shape '^small 22x64x32x32$' --json "$one" || exit 1
+"$bench" --runs 1 --filter '^relu:' --shape 'no such shape' --json "$none" || exit 1
+python3 - "$out" "$one" "$none" <<'PY'
 import json, sys
 d = json.load(open(sys.argv[1]))
 assert d["device"] and d["device_type"] in ("cpu", "discrete", "integrated", "virtual", "other"), d
@@ -15,5 +18,8 @@ for r in d["results"]:
     for k in ("name", "pass", "shape", "median_ms", "runs"):
         assert k in r, (k, r)
     assert r["median_ms"] > 0
+one, none = json.load(open(sys.argv[2]))["results"], json.load(open(sys.argv[3]))["results"]
+assert [(r["name"], r["pass"], r["shape"]) for r in one] == [("relu", "forward", "small 22x64x32x32")], one
+assert none == [], none
 print("bench JSON ok:", len(d["results"]), "results")
 PY

@@ -89,6 +89,11 @@ const Case kCases[] = {
     {ConvSpec::conv_transpose3d(4, 2, 1), {1, 8, 2, 2, 2}, 6, true},
     {ConvSpec::conv_transpose3d(3, 2, 1, 1), {2, 40, 2, 3, 2}, 3, false},  // M = 3 x 27: the texel variant gathers A
     {ConvSpec::conv3d(4, 2, 1), {1, 2, 4, 4, 4}, 16, true},
+    // A few columns and a long K (lanes along K, gemm_texel.glsl's LANES_K), as the paper
+    // decoder's first layer at batch 1: the scatter's A stored K x M (K = 1030 input channels),
+    // and a backward-data whose A is M x K (K = 17 x 64 taps).
+    {ConvSpec::conv_transpose3d(4, 2, 1), {1, 1030, 2, 2, 2}, 2, true},
+    {ConvSpec::conv_transpose3d(4, 2, 1), {1, 20, 2, 2, 2}, 17, true},
 };
 
 }  // namespace
@@ -127,4 +132,16 @@ TEST_CASE("Convolutions refuse bad shapes before recording", "[kernels][conv]") 
                     Catch::Contains("conv forward: weight is 4x3x5x5, expected 4x3x3x3 (conv2d k3 s1 p1 d1 on 2x3x8x8 -> 2x4x8x8)"));
   CHECK_THROWS_WITH(conv.backward_data(rec, x, w, x), Catch::Contains("conv backward_data: output gradient is 2x3x8x8, expected 2x4x8x8"));
   CHECK(rec.dispatches() == 0);
+}
+
+// The paper decoder's first layer at batch 1: its weight gradient, 2048 x 512 x 64 floats
+// (256 MiB), is over lavapipe's 128 MiB storage binding, so the weight pass runs on slices of
+// its rows; its forward and backward-data take lanes along K (N = 8 columns).
+TEST_CASE("A weight gradient larger than a storage binding is computed in slices", "[kernels][conv]") {
+  const ConvSpec spec = ConvSpec::conv_transpose3d(4, 2, 1);
+  Conv conv(test::context(), spec, {1, 2048, 2, 2, 2}, 512);
+  REQUIRE(uint64_t(shape_numel(conv.weight_shape())) * 4 > test::context().profile().max_storage_buffer_range);
+  // Texel only: the tiled variant binds the weight itself, 256 MiB, as storage (GPUs, which
+  // take that variant, allow such bindings; lavapipe refuses them).
+  check_conv(spec, {1, 2048, 2, 2, 2}, 512, true, GemmVariant::Texel);
 }

@@ -295,9 +295,10 @@ TEST_CASE("Philox on the device gives the Random123 known answers and the CPU ge
   CHECK(u != u2);  // streams differ
 }
 
+// 22 x 1030 -> 1031: a batch of a few columns against a long K both ways (lanes along K).
 TEST_CASE("Linear layers match y = x W^T + b and its gradients", "[kernels][ops][conv]") {
   Context& ctx = test::context();
-  for (auto [B, I, O] : std::vector<std::array<int64_t, 3>>{{5, 7, 3}, {1, 8192, 64}, {22, 130, 11}}) {
+  for (auto [B, I, O] : std::vector<std::array<int64_t, 3>>{{5, 7, 3}, {1, 8192, 64}, {22, 130, 11}, {22, 1030, 1031}}) {
     Linear lin(ctx, B, I, O);
     auto x = test::random_values(size_t(B * I), 1), w = test::random_values(size_t(O * I), 2), b = test::random_values(size_t(O), 3);
     auto gy = test::random_values(size_t(B * O), 4);
