@@ -51,8 +51,8 @@ TexelBlock texel_block(int64_t M, int64_t N, int64_t K, bool trans_a, uint32_t s
   // invocation holds every column and the 8 lanes of a workgroup, one subgroup on lavapipe
   // (devices with other subgroup sizes keep the blocks below), split K, so that they read
   // consecutive texels of A's rows. Lanes along N (below) computed 32 columns for N = 8 and read
-  // A rows K apart: 4-12 GFLOP/s where the core reaches 30.
-  if (M > 16 && N <= 32 && K >= 1024) {
+  // A rows K apart: 0.3-11 GFLOP/s (bench/RESULTS.md) where the core reaches 30.
+  if (subgroup == 8 && M > 16 && N <= 32 && K >= 1024) {
     const uint32_t tg = uint32_t(N + 3) / 4;
     // Rows per invocation, measured (bench/RESULTS.md): with A stored K x M each lane reads TM
     // consecutive elements of a row, so more rows read longer runs: 64 for up to 8 columns (the
@@ -60,7 +60,7 @@ TexelBlock texel_block(int64_t M, int64_t N, int64_t K, bool trans_a, uint32_t s
     // 24: 28 ms against 37 with 64 and 36 with 16); with A stored M x K, 16 for more than 8
     // columns (19.5-19.9 ms against 20.8-25.0 with 32), else 32.
     const uint32_t tm = trans_a ? (tg <= 2 ? 64 : 32) : (tg <= 2 ? 32 : 16);
-    if (subgroup == 8) return {8, 1, tm, tg, true};
+    return {8, 1, tm, tg, true};
   }
   // 32 columns a workgroup when N is at most 32; 96 (TG 3) when 128 would compute at least 8/7
   // as many: the transposed convolutions from 2^3 have N = 192 (24 samples x 8 points), of which
@@ -337,9 +337,8 @@ void Conv::Impl::plan() {
   }
   // Split K over workgroups when the output alone would leave the device idle; slices of 64
   // elements (16 texels) at least.
-  const TexelBlock wgt_block = block(wgt);
-  const int64_t bm = texel() ? wgt_block.rows() : kTiledBlock;
-  const int64_t bn = texel() ? wgt_block.columns() : kTiledBlock;
+  const int64_t bm = texel() ? block(wgt).rows() : kTiledBlock;
+  const int64_t bn = texel() ? block(wgt).columns() : kTiledBlock;
   const int64_t groups = ((wgt.M + bm - 1) / bm) * ((wgt.N + bn - 1) / bn);
   const int64_t want = ctx.profile().type == DeviceType::Cpu ? 16 : 256;
   const int64_t k_len = wgt.k_list ? int64_t(wgt.k_texels.size()) : wgt.K, unit = wgt.k_list ? 16 : 64;
