@@ -91,6 +91,7 @@ struct RegridPush {  // shaders/regrid.comp
   int32_t s[3], g[3], pad[3], extent[3];
   int32_t src_off, dst_off;
   int32_t samples, src_texel_off;
+  int32_t row_points, quads;
   FastDivisor div_cs, div_gx, div_gy, div_gz, div_batch;
 };
 struct ConvPush {  // shaders/gemm_push.glsl with IMPLICIT
@@ -139,7 +140,12 @@ struct Pass {
   // identity (stored M x K) or its transpose (stored K x M, read with TRANS_A): no gather.
   enum class ASource { Gather, Weight, WeightTransposed } a_source = ASource::Gather;
   std::vector<int32_t> b_start;  // row (column with trans_b) starts of op(B), in elements
-  bool trans_b = false, grid = true, interleaved = false;
+  bool trans_b = false, grid = true, interleaved = false;  // interleaved: B's layout and the store map's columns
+  // The texel variant's grid-stored passes compute only the column groups (texels of B's layout)
+  // that hold a stored grid point (compact_columns()): each group's texel column, -1 for one
+  // that stores nothing (merged phases padded to one length).
+  std::vector<int32_t> groups;
+  bool compact = false;
   // The texel variant's weight pass: the K texels that hold an output's gradient, the K loop's
   // steps (gemm_maps.glsl's K_LIST); the others are the grid's zero padding in A.
   std::vector<int32_t> k_texels;
@@ -226,6 +232,7 @@ void Conv::Impl::plan() {
   X.s = G.s, X.pad = G.p, X.extent = G.in, X.channels = G.cin, X.batch = G.batch;
   X.interleave = interleave, X.shift4 = texel() && !interleave;
   for (int a = 0; a < 3; ++a) X.g[a] = (G.in[a] + 2 * G.p[a] + G.s[a] - 1) / G.s[a];
+  if (X.shift4) X.g[2] = round4(X.g[2]);  // rows of whole texels: regrid() lays them out a texel at a time
   X.cs = prod(X.s) * X.slots() * X.g3();
   Axes tmax{};
   for (int a = 0; a < 3; ++a) tmax[a] = G.d[a] * (G.k[a] - 1) / G.s[a];
@@ -246,7 +253,7 @@ void Conv::Impl::plan() {
   fwd.push.om = int32_t(prod(G.out)), fwd.push.ob = int32_t(G.cout * prod(G.out));
   fwd.push.oz = int32_t(G.out[1] * G.out[2]), fwd.push.oy = int32_t(G.out[2]), fwd.push.ox = 1, fwd.push.batch = int32_t(G.batch);
   wgt.b_start = fwd.b_start;  // the weight pass reads x at the same offsets (below)
-  if (interleave) compact_columns(fwd, X, {0, 0, 0}, G.out);  // output o is grid point o
+  if (texel()) compact_columns(fwd, X, {0, 0, 0}, G.out);  // output o is grid point o
   finish(fwd, X);
 
   // Backward-data: x[i] gets w[k] gy[o] where i + p = s o + d k. Per phase r of i + p the
@@ -256,6 +263,7 @@ void Conv::Impl::plan() {
   Y.pad = tmax, Y.extent = G.out, Y.channels = G.cout, Y.batch = G.batch;
   Y.interleave = interleave, Y.shift4 = texel() && !interleave;
   for (int a = 0; a < 3; ++a) Y.g[a] = std::max(G.out[a], (G.in[a] - 1 + G.p[a]) / G.s[a] + 1) + tmax[a];
+  if (Y.shift4) Y.g[2] = round4(Y.g[2]);
   Y.cs = Y.slots() * Y.g3();
   Y.len = round4(G.cout * Y.cs + Y.offset(0, {}, tmax) + 4);
   const int64_t phases = prod(G.s);
@@ -291,7 +299,7 @@ void Conv::Impl::plan() {
       pass.push.mul[a] = int32_t(G.s[a]), pass.push.add[a] = int32_t(ra[a] - G.p[a]), pass.push.lim[a] = int32_t(G.in[a]);
     pass.push.om = int32_t(prod(G.in)), pass.push.ob = int32_t(G.cin * prod(G.in));
     pass.push.oz = int32_t(G.in[1] * G.in[2]), pass.push.oy = int32_t(G.in[2]), pass.push.ox = 1, pass.push.batch = int32_t(G.batch);
-    if (interleave) {  // the grid points j with 0 <= s j + r - p < in
+    if (texel()) {  // the grid points j with 0 <= s j + r - p < in
       Axes lo, hi;
       for (int a = 0; a < 3; ++a) {
         const int64_t mul = G.s[a], add = ra[a] - G.p[a];
@@ -381,7 +389,7 @@ bool Conv::Impl::plan_scatter(int64_t gathered) {
   if (!fits || M * N > gathered) return false;
   Pass& P = scatter;
   P.M = M, P.K = G.cout, P.N = N, P.lda = round4(P.K);
-  P.trans_b = false, P.grid = false, P.interleaved = S.interleave;
+  P.trans_b = false, P.grid = false;  // C dense: col2im reads it in the layout of B
   // A is the weight as stored (K x M): read in place, or gathered where the texel variant
   // needs whole texels of M and M is not a multiple of 4.
   if (!texel() || P.M % 4 == 0) {
@@ -392,7 +400,6 @@ bool Conv::Impl::plan_scatter(int64_t gathered) {
       for (int64_t k = 0; k < P.K; ++k) P.a_index[size_t(m * P.lda + k)] = int32_t(k * P.M + m);  // w[co = k][m]
   }
   for (int64_t co = 0; co < G.cout; ++co) P.b_start.push_back(int32_t(S.offset(co, {}, {0, 0, 0})));
-  if (S.interleave) compact_columns(P, S, {0, 0, 0}, G.out);
   finish(P, S);
   scratch_cols = Tensor::empty(ctx, {M * N});
   use_scatter = true;
@@ -423,19 +430,25 @@ void Conv::Impl::col2im(Recorder& rec, const Tensor& gx, const Tensor& bias) con
                {c.arg, d.arg, b.arg}, p, grid.x, grid.y);
 }
 
-// An interleaved pass over the box of its grid points [lo, lo + box) only (gemm_maps.glsl): its
-// columns, the store map's grid (the box's, the origin folded into `add`), and after the row
-// starts each column group's grid point in the layout, in elements as the row starts are.
+// A pass of the texel variant over the column groups (texels of its B layout) that hold a grid
+// point of the box [lo, lo + box), the points it stores (gemm_maps.glsl's COMPACT): the padded
+// grid has many more at batch 1 (12^3 points for the 9^3 outputs of the paper's conv3d, 13^3
+// for the 8^3 inputs of its backward-data). Interleaved, a texel is one point of four samples;
+// otherwise four consecutive columns of (sample, point), so a row of the box costs whole
+// texels.
 void Conv::Impl::compact_columns(Pass& pass, const Layout& l, const Axes& lo, const Axes& box) const {
   if (box[0] <= 0 || box[1] <= 0 || box[2] <= 0) fail(spec.describe(), "a pass with no grid point stored (" + shapes() + ")");
-  pass.N = l.slots() * prod(box);
-  for (int64_t group = 0; group < l.slots() / 4; ++group)
+  pass.groups.clear();
+  const int64_t points_per_texel = l.interleave ? 1 : 4;
+  for (int64_t group = 0; group < l.slots() / (l.interleave ? 4 : 1); ++group)
     for (int64_t z = lo[0]; z < lo[0] + box[0]; ++z)
       for (int64_t y = lo[1]; y < lo[1] + box[1]; ++y)
-        for (int64_t x = lo[2]; x < lo[2] + box[2]; ++x) pass.b_start.push_back(int32_t(4 * (group * l.g3() + (z * l.g[1] + y) * l.g[2] + x)));
-  ConvPush& p = pass.push;
-  p.g3 = int32_t(prod(box)), p.g2 = int32_t(box[1] * box[2]), p.g1 = int32_t(box[2]);
-  for (int a = 0; a < 3; ++a) p.add[a] += int32_t(lo[a]) * p.mul[a];
+        for (int64_t x = lo[2]; x < lo[2] + box[2]; ++x) {
+          const int32_t t = int32_t((group * l.g3() + (z * l.g[1] + y) * l.g[2] + x) / points_per_texel);
+          if (pass.groups.empty() || pass.groups.back() != t) pass.groups.push_back(t);  // in increasing order
+        }
+  pass.N = 4 * int64_t(pass.groups.size());
+  pass.compact = true;
 }
 
 // The stride phases of a backward-data pass, each a GEMM of the same size, become one dispatch
@@ -447,8 +460,7 @@ void Conv::Impl::merge_phases(std::vector<Pass>& phases, Layout& b_layout) {
   bool same = phases.size() > 1;
   for (const Pass& q : phases) {
     const Pass& f = phases.front();
-    same = same && q.M == f.M && q.K == f.K && q.N == f.N && q.lda == f.lda && q.push.g3 == f.push.g3 && q.push.g2 == f.push.g2 &&
-           q.push.g1 == f.push.g1;
+    same = same && q.M == f.M && q.K == f.K && q.lda == f.lda && q.compact == f.compact && (q.compact || q.N == f.N);
   }
   if (!same) {
     for (Pass& q : phases) finish(q, b_layout);
@@ -456,11 +468,16 @@ void Conv::Impl::merge_phases(std::vector<Pass>& phases, Layout& b_layout) {
   }
   Pass merged = phases.front();
   merged.phases = int64_t(phases.size());
-  merged.a_index.clear(), merged.b_start.clear();
+  merged.a_index.clear(), merged.b_start.clear(), merged.groups.clear();
+  for (const Pass& q : phases) merged.N = std::max(merged.N, q.N);  // compact phases padded to the longest
   for (Pass& q : phases) {
     merged.a_index.insert(merged.a_index.end(), q.a_index.begin(), q.a_index.end());
     to_read_units(q.b_start, b_layout);
     merged.b_start.insert(merged.b_start.end(), q.b_start.begin(), q.b_start.end());
+    if (q.compact) {
+      q.groups.resize(size_t(merged.N / 4), -1);
+      merged.b_start.insert(merged.b_start.end(), q.groups.begin(), q.groups.end());
+    }
     for (int a = 0; a < 3; ++a) merged.b_start.push_back(q.push.add[a]);  // this phase's store map
   }
   merged.push.phase_table = int32_t(merged.b_start.size() / phases.size());
@@ -477,7 +494,10 @@ void Conv::Impl::to_read_units(std::vector<int32_t>& starts, const Layout& b_lay
 
 // Row starts in the unit the variant reads B in, the tables uploaded, the GEMM sizes pushed.
 void Conv::Impl::finish(Pass& pass, Layout& b_layout) {
-  if (pass.phases == 1) to_read_units(pass.b_start, b_layout);  // merge_phases() converted its phases
+  if (pass.phases == 1) {  // merge_phases() has converted and appended each phase's table
+    to_read_units(pass.b_start, b_layout);
+    pass.b_start.insert(pass.b_start.end(), pass.groups.begin(), pass.groups.end());  // in texels already
+  }
   for (int64_t v : {pass.M, pass.N, pass.K, pass.lda, int64_t(b_layout.floats())})
     if (v > INT32_MAX / 2) fail(spec.describe(), "too large for 32-bit indexing (" + shapes() + ")");
   // (The weight pass has no table: its A is the output gradient. A scatter's planner sets its
@@ -499,7 +519,7 @@ void Conv::Impl::finish(Pass& pass, Layout& b_layout) {
     pass.b_start.insert(pass.b_start.end(), pass.k_texels.begin(), pass.k_texels.end());
   }
   pass.b_start_t = int_tensor(ctx, pass.b_start);
-  pass.a_index.clear(), pass.b_start.clear(), pass.k_texels.clear();
+  pass.a_index.clear(), pass.b_start.clear(), pass.k_texels.clear(), pass.groups.clear();
   ConvPush& p = pass.push;
   p.M = int32_t(pass.M), p.N = int32_t(pass.N), p.K = int32_t(pass.K), p.ldb = 0;
   p.lda = int32_t(pass.a_source == Pass::ASource::WeightTransposed ? pass.M : pass.lda);
@@ -510,23 +530,36 @@ void Conv::Impl::finish(Pass& pass, Layout& b_layout) {
 
 void Conv::Impl::regrid(Recorder& rec, const Layout& l, const Tensor& src, const Tensor& dst) const {
   AlignedArg s = aligned_arg(src, Access::Read), d = aligned_arg(dst, Access::Write);
-  AlignedArg st = texel_arg(src, BindingKind::TexelScalar);
+  // At stride 1 along x, interleaved or with rows of whole texels, four grid points of a row
+  // per invocation, the source read as RGBA32F texels (regrid.comp's QUADS); otherwise one
+  // point or element, R32F.
+  AlignedArg sq = texel_arg(src, BindingKind::Texel);
+  const bool rows_of_texels = l.g[2] % 4 == 0 && l.cs % l.g[2] == 0 && l.len % 4 == 0;
+  const bool quads = (l.interleave || rows_of_texels) && l.s[2] == 1 && sq.whole && d.offset % 4 == 0;
+  AlignedArg st = quads ? sq : texel_arg(src, BindingKind::TexelScalar);
   if (l.interleave && d.offset % 4) fail(spec.describe(), "an interleaved layout must start on a vec4");  // written as vec4s
   RegridPush p{};
-  // Interleaved, the shader counts grid points of four samples: a channel holds cs / 4.
-  const int64_t cs = l.interleave ? l.cs / 4 : l.cs;
+  // Interleaved, the shader counts grid points of four samples: a channel holds cs / 4; with
+  // quads, a row of gx points holds qx = ceil(gx / 4) quads.
+  const int64_t qx = (l.g[2] + 3) / 4, gx = quads ? qx : l.g[2];
+  const int64_t cs = l.interleave || quads ? l.cs / (l.interleave ? 4 : 1) / l.g[2] * gx : l.cs;
   p.len = int32_t(l.len), p.cs = int32_t(cs), p.channels = int32_t(l.channels);
   p.batch = int32_t(l.interleave ? l.slots() / 4 : l.batch), p.samples = int32_t(l.batch);
   for (int a = 0; a < 3; ++a)
     p.s[a] = int32_t(l.s[a]), p.g[a] = int32_t(l.g[a]), p.pad[a] = int32_t(l.pad[a]), p.extent[a] = int32_t(l.extent[a]);
-  p.div_cs = fast_divisor(uint32_t(cs)), p.div_gx = fast_divisor(uint32_t(l.g[2]));
+  p.g[2] = int32_t(gx);
+  p.row_points = int32_t(l.g[2]);
+  // Interleaved, every row (the tail's included) of qx quads; otherwise every texel of the layout.
+  p.quads = int32_t(l.interleave ? (l.len / 4 + l.g[2] - 1) / l.g[2] * qx : l.len / 4);
+  p.div_cs = fast_divisor(uint32_t(cs)), p.div_gx = fast_divisor(uint32_t(gx));
   p.div_gy = fast_divisor(uint32_t(l.g[1])), p.div_gz = fast_divisor(uint32_t(l.g[0])), p.div_batch = fast_divisor(uint32_t(p.batch));
   p.src_off = int32_t(s.offset), p.dst_off = int32_t(d.offset), p.src_texel_off = int32_t(st.offset);
   constexpr uint32_t kLocal = 256;
-  auto grid = grid_1d(ctx, uint64_t(l.interleave ? l.len / 4 : l.len + (l.shift4 ? 3 : 0)), kLocal);
-  const std::string name = std::string(l.shift4 ? "regrid_shift4" : l.interleave ? "regrid_interleave" : "regrid") + (st.whole ? "" : "_storage");
-  rec.dispatch(pipeline(ctx, "regrid", name, {BindingKind::Storage, BindingKind::Storage, BindingKind::TexelScalar},
-                        {kLocal, l.shift4 ? 1u : 0u, l.interleave ? 1u : 0u, st.whole ? 1u : 0u}, sizeof p),
+  auto grid = grid_1d(ctx, uint64_t(quads ? p.quads : l.interleave ? l.len / 4 : l.len + (l.shift4 ? 3 : 0)), kLocal);
+  const std::string name = std::string(l.shift4 ? "regrid_shift4" : l.interleave ? "regrid_interleave" : "regrid") +
+                           (quads ? "_quads" : st.whole ? "" : "_storage");
+  rec.dispatch(pipeline(ctx, "regrid", name, {BindingKind::Storage, BindingKind::Storage, quads ? BindingKind::Texel : BindingKind::TexelScalar},
+                        {kLocal, l.shift4 ? 1u : 0u, l.interleave ? 1u : 0u, st.whole ? 1u : 0u, quads ? 1u : 0u}, sizeof p),
                {s.arg, d.arg, st.arg}, p, grid.x, grid.y);
 }
 
@@ -584,7 +617,7 @@ void Conv::Impl::core(Recorder& rec, const std::string& stem, const Pass& pass, 
     const TexelBlock t = block(pass);
     // Dense C in whole vec4s (gemm_texel.glsl's C_VEC4): the weight passes, a scatter's columns.
     const uint32_t c_vec4 = !grid && push.N % 4 == 0 && push.c_off % 4 == 0 ? 1 : 0;
-    spec = {t.wx, t.wy, ta, tb, t.tm, t.tg, 0, grid, bias, il, phased, kl, t.lanes_k ? 1u : 0u, c_vec4};
+    spec = {t.wx, t.wy, ta, tb, t.tm, t.tg, 0, grid, bias, il, phased, kl, t.lanes_k ? 1u : 0u, c_vec4, pass.compact ? 1u : 0u};
     rows = t.rows(), cols = t.columns();
   } else {
     spec = {kTiledLocal, kTiledLocal, ta, tb, kTiledBlock, kTiledBlock, kTiledK, grid, bias, il, phased}, rows = cols = kTiledBlock;

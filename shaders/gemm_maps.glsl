@@ -8,19 +8,24 @@ layout(binding = 4) readonly buffer Bias { float bias[]; };
 layout(constant_id = 7) const bool STORE_GRID = false;  // ids after the variants' own (0..6)
 layout(constant_id = 8) const bool HAS_BIAS = false;
 // The layout of op(B) puts four samples of the batch side by side at each grid point
-// (regrid.comp's INTERLEAVE), so that every tap starts on a whole texel. Such a pass computes
-// only the grid points whose outputs are stored (the padded grid has up to a quarter more):
-// column n is sample 4 (n / 4 / g3) + n % 4 at point (n / 4) % g3 of the box of those points
-// (g3, g2, g1 its sizes), and the table holds, after its K row starts, the texel of op(B)'s
-// row where each column group t = n / 4 reads.
+// (regrid.comp's INTERLEAVE), so that every tap starts on a whole texel; such a pass that
+// stores through the grid map is COMPACT.
 layout(constant_id = 9) const bool INTERLEAVED = false;
+// COMPACT (gemm_texel, with STORE_GRID): the pass computes only the column groups that hold a
+// stored grid point (the padded grid has up to a quarter more points, at batch 1 up to four
+// times as many): the table holds, after its K row starts, the texel column of op(B)'s rows
+// where each group t = n / 4 reads, -1 for a group that stores nothing. Texel c is grid point
+// c % g3 of samples 4 (c / g3) .. + 3 when INTERLEAVED, else columns 4c .. 4c + 3 of
+// (sample, point), samples outer.
+layout(constant_id = 14) const bool COMPACT = false;
 // PHASED: the phases of a strided backward-data pass in one dispatch: phase z = gl_WorkGroupID.z
 // has its own A, M x lda at a_off + z M lda, and its own table at z * phase_table, whose last
 // three entries are its store map's `add` (z, y, x).
 layout(constant_id = 10) const bool PHASED = false;
 int table_base() { return PHASED ? int(gl_WorkGroupID.z) * p.phase_table : 0; }
 #define B_START(i, ld) tab[table_base() + (i)]
-int b_texel_column(int t) { return INTERLEAVED ? tab[table_base() + p.K + t] : t; }
+int group_texel(int t) { return tab[table_base() + p.K + t]; }
+int b_texel_column(int t) { return COMPACT ? max(group_texel(t), 0) : t; }
 int a_offset() { return p.a_off + (PHASED ? int(gl_WorkGroupID.z) * p.M * p.lda : 0); }
 int k_begin() { return PHASED ? 0 : int(gl_WorkGroupID.z) * p.k_chunk; }
 int k_end() { return min(p.K, k_begin() + p.k_chunk); }
@@ -48,10 +53,14 @@ int step_texel(int j) { return j; }
 int column_offset(int n) {
 #ifdef IMPLICIT
   if (STORE_GRID) {
-    const int t = INTERLEAVED ? n >> 2 : n;
-    const int group = t / p.g3;
-    int r = t - group * p.g3;
-    const int b = INTERLEAVED ? 4 * group + (n & 3) : group;
+    int f = n;  // the column's (sample, point) index, samples outer
+    if (COMPACT) {
+      const int c = group_texel(n >> 2);
+      if (c < 0) return -1;
+      f = INTERLEAVED ? c : 4 * c + (n & 3);
+    }
+    int b = f / p.g3, r = f - b * p.g3;
+    if (INTERLEAVED) b = 4 * b + (n & 3);
     if (b >= p.batch) return -1;
     const int z = r / p.g2;
     r -= z * p.g2;

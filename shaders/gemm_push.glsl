@@ -15,9 +15,10 @@ layout(push_constant) uniform Push {
   // The grid map: column n is grid point (b, z, y, x) of a batch of g3-point grids whose
   // planes hold g2 points and rows g1; it stores to coordinate q = grid * mul + add per axis
   // when 0 <= q < lim, at c_off + m * om + b * ob + qz * oz + qy * oy + qx * ox. Without
-  // the grid map, ob is the stride between split-K slices of a dense C. With INTERLEAVED
-  // (gemm_maps.glsl) columns come in fours of one grid point, samples 4j .. 4j + 3 of the
-  // batch (those from `batch` on are padding), and the grid is the box of points stored.
+  // the grid map, ob is the stride between split-K slices of a dense C. With COMPACT
+  // (gemm_maps.glsl) columns come in fours, each four a texel of op(B)'s layout listed in the
+  // table: one grid point of samples 4j .. 4j + 3 (INTERLEAVED; those from `batch` on are
+  // padding) or four consecutive columns of the batch of grids.
   int g3, g2, g1;
   int mul_z, mul_y, mul_x, add_z, add_y, add_x, lim_z, lim_y, lim_x;
   int om, ob, oz, oy, ox;

@@ -13,7 +13,13 @@
 // is then the number of groups of four, and samples from `samples` on are zero.
 // The index arithmetic is fast_div() by constants (CPU devices divide lane by lane; the
 // divisions were this kernel's cost); the stride-phase split divides only when a stride is
-// above 1. (One texel of each copy per invocation, as vec4 stores, measured no faster.)
+// above 1. QUADS (stride 1 along x; rows of whole texels unless INTERLEAVE): an invocation lays
+// out four consecutive grid points of a row, decoding its indices once for the four and
+// reading each sample's four source elements as two RGBA32F texels instead of four R32F
+// fetches (llvmpipe's fetch is a gather per lane either way); it stores vec4s: four points
+// interleaved, or a texel of the layout (with SHIFT4 of each copy) instead of an element
+// (storage stores go lane by lane on llvmpipe). (A texel of each copy per invocation from
+// seven element-wise decodes measured no faster than one element each.)
 #include "common.glsl"
 layout(local_size_x_id = 0) in;
 layout(constant_id = 1) const bool SHIFT4 = false;
@@ -21,9 +27,10 @@ layout(constant_id = 2) const bool INTERLEAVE = false;
 // TEXEL: src read through an R32F texel view (llvmpipe fetches texels for all lanes at once;
 // storage loads go lane by lane), unless the view would exceed maxTexelBufferElements.
 layout(constant_id = 3) const bool TEXEL = false;
+layout(constant_id = 4) const bool QUADS = false;  // src_texels is then an RGBA32F view, dst_off a multiple of 4
 layout(binding = 0) readonly buffer Src { float src[]; };
 layout(binding = 1) writeonly buffer Dst { float dst[]; };
-layout(binding = 1) writeonly buffer Dst4 { vec4 dst4[]; };  // INTERLEAVE: dst_off a multiple of 4
+layout(binding = 1) writeonly buffer Dst4 { vec4 dst4[]; };  // INTERLEAVE and QUADS
 layout(binding = 2) uniform samplerBuffer src_texels;
 layout(push_constant) uniform Push {
   int len, cs, channels, batch;
@@ -32,7 +39,8 @@ layout(push_constant) uniform Push {
   int pz, py, px;  // front padding
   int dz, dy, dx;  // source extent
   int src_off, dst_off;
-  int samples, src_texel_off;  // src_texel_off: src's offset in its texel view
+  int samples, src_texel_off;  // src_texel_off: src's offset in its texel view, in elements
+  int row_points, quads;  // QUADS: grid points a row (gx, cs then count quads) and invocations
   uvec2 div_cs, div_gx, div_gy, div_gz, div_batch;  // fast_div() by cs, gx, gy, gz, batch
 } p;
 
@@ -77,8 +85,70 @@ float value(int f) {
   return i < 0 || int(b) >= p.samples ? 0.0 : load(b, i);
 }
 
+// QUADS: the source elements of grid points 4 xq .. 4 xq + 3 of a row of sample b, zero in
+// the padding and from sample `samples` on: two RGBA32F texels around them, shifted.
+vec4 source_quad(uint c, uint ph, int b, uint z, uint y, uint xq) {
+  // A row in the padding along z or y, or past the channels or phases, is zero.
+  const int phases = p.sz * p.sy;
+  int phz = 0, phy = 0;
+  if (phases > 1) phz = int(ph) / p.sy, phy = int(ph) % p.sy;
+  const int iz = p.sz * int(z) + phz - p.pz, iy = p.sy * int(y) + phy - p.py, ix0 = 4 * int(xq) - p.px;
+  const bool row = int(c) < p.channels && int(ph) < phases && iz >= 0 && iy >= 0 && iz < p.dz && iy < p.dy && b < p.samples;
+  const int e = p.src_texel_off + ((int(c) * p.dz + iz) * p.dy + iy) * p.dx + ix0 + min(b, p.samples - 1) * p.channels * p.dz * p.dy * p.dx;
+  // e >> 2 floors and e & 3 is e mod 4 for e < 0 too; clamped fetches only feed elements
+  // the mask drops.
+  const int last = textureSize(src_texels) - 1;
+  const vec4 t0 = texelFetch(src_texels, clamp(e >> 2, 0, last)), t1 = texelFetch(src_texels, clamp((e >> 2) + 1, 0, last));
+  const int sh = e & 3;
+  vec4 q = sh == 0 ? t0 : sh == 1 ? vec4(t0.yzw, t1.x) : sh == 2 ? vec4(t0.zw, t1.xy) : vec4(t0.w, t1.xyz);
+  [[unroll]] for (int k = 0; k < 4; ++k) q[k] = row && ix0 + k >= 0 && ix0 + k < p.dx ? q[k] : 0.0;
+  return q;
+}
+
+// QUADS with INTERLEAVE: grid points 4 xq .. 4 xq + 3 of a row, four samples each (texels of
+// the layout); f counts quads, qx = gx a row.
+void interleave_quad(uint f) {
+  uint c, ph, group, z, y, xq;
+  decode(f, c, ph, group, z, y, xq);
+  vec4 s[4];  // s[j][k]: sample 4 group + j at point 4 xq + k
+  [[unroll]] for (int j = 0; j < 4; ++j) s[j] = source_quad(c, ph, 4 * int(group) + j, z, y, xq);
+  // Rows of quads are rows of the layout (a channel holds whole rows), the last channel's
+  // followed by the layout's tail, up to len.
+  const int first = int(fast_div(f, p.div_gx)) * p.row_points + 4 * int(xq);
+  [[unroll]] for (int k = 0; k < 4; ++k)
+    if (4 * int(xq) + k < p.row_points && first + k < p.len / 4) dst4[p.dst_off / 4 + first + k] = vec4(s[0][k], s[1][k], s[2][k], s[3][k]);
+}
+
+// QUADS without INTERLEAVE (rows of whole texels: gx a multiple of 4): texel t of the layout,
+// the quad of one row, and with SHIFT4 texel t of every copy, from texels t and t + 1.
+vec4 layout_texel(uint t) {
+  if (4 * t >= uint(p.len)) return vec4(0);
+  uint c, ph, b, z, y, xq;
+  decode(t, c, ph, b, z, y, xq);
+  return source_quad(c, ph, int(b), z, y, xq);
+}
+void texel_quad(uint t) {
+  const vec4 a = layout_texel(t);
+  const int d = p.dst_off / 4 + int(t);
+  dst4[d] = a;
+  if (!SHIFT4) return;
+  const vec4 n = layout_texel(t + 1);
+  const int copy = p.len / 4;  // texels between copies
+  dst4[d + copy] = vec4(a.yzw, n.x);
+  dst4[d + 2 * copy] = vec4(a.zw, n.xy);
+  dst4[d + 3 * copy] = vec4(a.w, n.xyz);
+}
+
 void main() {
   const int f = int(flat_index());
+  if (QUADS) {
+    if (f >= p.quads) return;
+    if (INTERLEAVE)
+      interleave_quad(uint(f));
+    else
+      texel_quad(uint(f));
+    return;
+  }
   if (INTERLEAVE) {  // one grid point per invocation, its four samples (cs is then in points)
     if (4 * f >= p.len) return;
     uint c, ph, group, z, y, x;
