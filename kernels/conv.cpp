@@ -145,7 +145,6 @@ struct Pass {
   // that hold a stored grid point (compact_columns()): each group's texel column, -1 for one
   // that stores nothing (merged phases padded to one length).
   std::vector<int32_t> groups;
-  bool compact = false;
   // The texel variant's weight pass: the K texels that hold an output's gradient, the K loop's
   // steps (gemm_maps.glsl's K_LIST); the others are the grid's zero padding in A.
   std::vector<int32_t> k_texels;
@@ -184,6 +183,7 @@ struct Conv::Impl {
   Tensor scratch_cols;
 
   bool texel() const { return variant == GemmVariant::Texel; }
+  bool compact(const Pass& pass) const { return texel() && pass.grid; }  // compact_columns() planned it
   TexelBlock block(const Pass& pass) const {
     return texel_block(pass.M, pass.N, pass.K, pass.a_source == Pass::ASource::WeightTransposed, ctx.profile().subgroup_size);
   }
@@ -253,7 +253,7 @@ void Conv::Impl::plan() {
   fwd.push.om = int32_t(prod(G.out)), fwd.push.ob = int32_t(G.cout * prod(G.out));
   fwd.push.oz = int32_t(G.out[1] * G.out[2]), fwd.push.oy = int32_t(G.out[2]), fwd.push.ox = 1, fwd.push.batch = int32_t(G.batch);
   wgt.b_start = fwd.b_start;  // the weight pass reads x at the same offsets (below)
-  if (texel()) compact_columns(fwd, X, {0, 0, 0}, G.out);  // output o is grid point o
+  if (compact(fwd)) compact_columns(fwd, X, {0, 0, 0}, G.out);  // output o is grid point o
   finish(fwd, X);
 
   // Backward-data: x[i] gets w[k] gy[o] where i + p = s o + d k. Per phase r of i + p the
@@ -299,7 +299,7 @@ void Conv::Impl::plan() {
       pass.push.mul[a] = int32_t(G.s[a]), pass.push.add[a] = int32_t(ra[a] - G.p[a]), pass.push.lim[a] = int32_t(G.in[a]);
     pass.push.om = int32_t(prod(G.in)), pass.push.ob = int32_t(G.cin * prod(G.in));
     pass.push.oz = int32_t(G.in[1] * G.in[2]), pass.push.oy = int32_t(G.in[2]), pass.push.ox = 1, pass.push.batch = int32_t(G.batch);
-    if (texel()) {  // the grid points j with 0 <= s j + r - p < in
+    if (compact(pass)) {  // the grid points j with 0 <= s j + r - p < in
       Axes lo, hi;
       for (int a = 0; a < 3; ++a) {
         const int64_t mul = G.s[a], add = ra[a] - G.p[a];
@@ -448,7 +448,6 @@ void Conv::Impl::compact_columns(Pass& pass, const Layout& l, const Axes& lo, co
           if (pass.groups.empty() || pass.groups.back() != t) pass.groups.push_back(t);  // in increasing order
         }
   pass.N = 4 * int64_t(pass.groups.size());
-  pass.compact = true;
 }
 
 // The stride phases of a backward-data pass, each a GEMM of the same size, become one dispatch
@@ -460,7 +459,7 @@ void Conv::Impl::merge_phases(std::vector<Pass>& phases, Layout& b_layout) {
   bool same = phases.size() > 1;
   for (const Pass& q : phases) {
     const Pass& f = phases.front();
-    same = same && q.M == f.M && q.K == f.K && q.lda == f.lda && q.compact == f.compact && (q.compact || q.N == f.N);
+    same = same && q.M == f.M && q.K == f.K && q.lda == f.lda && (compact(q) || q.N == f.N);
   }
   if (!same) {
     for (Pass& q : phases) finish(q, b_layout);
@@ -474,7 +473,7 @@ void Conv::Impl::merge_phases(std::vector<Pass>& phases, Layout& b_layout) {
     merged.a_index.insert(merged.a_index.end(), q.a_index.begin(), q.a_index.end());
     to_read_units(q.b_start, b_layout);
     merged.b_start.insert(merged.b_start.end(), q.b_start.begin(), q.b_start.end());
-    if (q.compact) {
+    if (compact(q)) {
       q.groups.resize(size_t(merged.N / 4), -1);
       merged.b_start.insert(merged.b_start.end(), q.groups.begin(), q.groups.end());
     }
@@ -617,7 +616,7 @@ void Conv::Impl::core(Recorder& rec, const std::string& stem, const Pass& pass, 
     const TexelBlock t = block(pass);
     // Dense C in whole vec4s (gemm_texel.glsl's C_VEC4): the weight passes, a scatter's columns.
     const uint32_t c_vec4 = !grid && push.N % 4 == 0 && push.c_off % 4 == 0 ? 1 : 0;
-    spec = {t.wx, t.wy, ta, tb, t.tm, t.tg, 0, grid, bias, il, phased, kl, t.lanes_k ? 1u : 0u, c_vec4, pass.compact ? 1u : 0u};
+    spec = {t.wx, t.wy, ta, tb, t.tm, t.tg, 0, grid, bias, il, phased, kl, t.lanes_k ? 1u : 0u, c_vec4, compact(pass) ? 1u : 0u};
     rows = t.rows(), cols = t.columns();
   } else {
     spec = {kTiledLocal, kTiledLocal, ta, tb, kTiledBlock, kTiledBlock, kTiledK, grid, bias, il, phased}, rows = cols = kTiledBlock;
