@@ -137,16 +137,24 @@ void main() {
     const int n = ncol[g] + q;
     col[g][q] = n < p.N ? column_offset(n) : -1;
   }
-  [[unroll]] for (int i = 0; i < TM; ++i) {
+  // The stores run as a loop over rows, not unrolled: unrolled, the TM x TG groups' stores (each
+  // a lane-by-lane loop on llvmpipe) were nine tenths of a grid-stored pass's code, half of its
+  // compile time and, through the instruction cache, 10-25% of its run time (bench/RESULTS.md).
+  // The loop reads a copy of the sums: indexing acc itself by the loop's counter took acc out of
+  // registers in the K loop (ten times slower). Every lane of LANES_K holds the sums: lane lx
+  // stores rows lx, lx + wx, ...
+  vec4 sums[TM][TG];
+  [[unroll]] for (int i = 0; i < TM; ++i)[[unroll]] for (int g = 0; g < TG; ++g) sums[i][g] = acc[i][g];
+  [[dont_unroll]] for (int i = LANES_K ? lx : 0; i < TM; i += LANES_K ? wx : 1) {
     const int m = m0 + i;
     if (m >= p.M) break;
-    if (LANES_K && i % wx != lx) continue;  // every lane holds the sums: each stores its share of rows
     [[unroll]] for (int g = 0; g < TG; ++g) {
+      const vec4 v = sums[i][g];
       if (C_VEC4) {
-        if (col[g][0] >= 0) store_c4(col[g][0], m, acc[i][g]);
+        if (col[g][0] >= 0) store_c4(col[g][0], m, v);
       } else {
         [[unroll]] for (int q = 0; q < 4; ++q)
-          if (col[g][q] >= 0) store_c(col[g][q], m, acc[i][g][q]);
+          if (col[g][q] >= 0) store_c(col[g][q], m, v[q]);
       }
     }
   }
