@@ -137,25 +137,34 @@ void main() {
     const int n = ncol[g] + q;
     col[g][q] = n < p.N ? column_offset(n) : -1;
   }
-  // The stores run as a loop over rows, not unrolled: unrolled, the TM x TG groups' stores (each
-  // a lane-by-lane loop on llvmpipe) were nine tenths of a grid-stored pass's code, half of its
-  // compile time and, through the instruction cache, 10-25% of its run time (bench/RESULTS.md).
-  // The loop reads a copy of the sums: indexing acc itself by the loop's counter took acc out of
-  // registers in the K loop (ten times slower). Every lane of LANES_K holds the sums: lane lx
-  // stores rows lx, lx + wx, ...
-  vec4 sums[TM][TG];
-  [[unroll]] for (int i = 0; i < TM; ++i)[[unroll]] for (int g = 0; g < TG; ++g) sums[i][g] = acc[i][g];
-  [[dont_unroll]] for (int i = LANES_K ? lx : 0; i < TM; i += LANES_K ? wx : 1) {
-    const int m = m0 + i;
-    if (m >= p.M) break;
-    [[unroll]] for (int g = 0; g < TG; ++g) {
-      const vec4 v = sums[i][g];
-      if (C_VEC4) {
-        if (col[g][0] >= 0) store_c4(col[g][0], m, v);
-      } else {
-        [[unroll]] for (int q = 0; q < 4; ++q)
-          if (col[g][q] >= 0) store_c(col[g][q], m, v[q]);
-      }
-    }
+  // Row i's stores from SUMS[i][g]: a vec4 per group (C_VEC4), else an element per column.
+#define STORE_ROW(i, SUMS)                                                           \
+  {                                                                                  \
+    const int m = m0 + (i);                                                          \
+    if (m >= p.M) break;                                                             \
+    [[unroll]] for (int g = 0; g < TG; ++g) {                                        \
+      if (C_VEC4) {                                                                  \
+        if (col[g][0] >= 0) store_c4(col[g][0], m, SUMS[i][g]);                      \
+      } else {                                                                       \
+        [[unroll]] for (int q = 0; q < 4; ++q)                                       \
+          if (col[g][q] >= 0) store_c(col[g][q], m, SUMS[i][g][q]);                  \
+      }                                                                              \
+    }                                                                                \
+  }
+  if (C_VEC4 && !LANES_K) {
+    // A dense C's vec4 stores stay unrolled: these are the weight passes, whose K is a few
+    // steps, so the stores are most of their time, and a loop's indexed reads of the sums cost
+    // them 20-40% (bench/RESULTS.md).
+    [[unroll]] for (int i = 0; i < TM; ++i) STORE_ROW(i, acc)
+  } else {
+    // The others' stores run as a loop over rows: unrolled, the TM x 4 TG element stores (each
+    // a lane-by-lane loop on llvmpipe) were nine tenths of a grid-stored pass's code, half of
+    // its compile time and, through the instruction cache, 10-25% of its run time. The loop
+    // reads a copy of the sums: indexing acc itself by the loop's counter took acc out of
+    // registers in the K loop (ten times slower). Every lane of LANES_K holds the sums: lane lx
+    // stores rows lx, lx + wx, ...
+    vec4 sums[TM][TG];
+    [[unroll]] for (int i = 0; i < TM; ++i)[[unroll]] for (int g = 0; g < TG; ++g) sums[i][g] = acc[i][g];
+    [[dont_unroll]] for (int i = LANES_K ? lx : 0; i < TM; i += LANES_K ? wx : 1) STORE_ROW(i, sums)
   }
 }
