@@ -152,9 +152,9 @@ void main() {
     }                                                                                \
   }
   if (C_VEC4 && !LANES_K) {
-    // A dense C's vec4 stores stay unrolled: these are the weight passes, whose K is a few
-    // steps, so the stores are most of their time, and a loop's indexed reads of the sums cost
-    // them 20-40% (bench/RESULTS.md).
+    // A dense C's vec4 stores (the weight passes, a scatter's columns) stay unrolled: a weight
+    // pass's K is a few steps, so its stores are most of its time, and a loop's indexed reads of
+    // the sums cost them 20-40% (bench/RESULTS.md).
     [[unroll]] for (int i = 0; i < TM; ++i) STORE_ROW(i, acc)
   } else {
     // The others' stores run as a loop over rows: unrolled, the TM x 4 TG element stores (each
