@@ -420,7 +420,7 @@ TEST_CASE("pix3d: one test object per record, its view from cam_position", "[dat
   CHECK(error_with(0, "cam_position", {1.0, 2.0}) == file + ": record 0: 'cam_position' missing or not 3 numbers");
   CHECK(error_with(0, "cam_position", {1.0, "2", 3.0}) == file + ": record 0: 'cam_position' missing or not 3 numbers");
   CHECK(error_with(0, "category", 3) == file + ": record 0: 'category' missing or not a string");
-  CHECK_THAT(error_with(1, "mask", "mask/sofa/0008.png"), Contains("record 1: 'mask' file " + (t.path / "mask/sofa/0008.png").string() + " missing"));
+  CHECK_THAT(error_with(1, "mask", "mask/sofa/0008.png"), Contains("record 1: 'mask' file '" + (t.path / "mask/sofa/0008.png").string() + "' missing"));
   write_text(t.path / "pix3d.json", "[{\"img\": \"img/chair/0001.png\",]");
   CHECK_THAT(error_of([&] { Dataset::open(t.path); }), Contains(file + ": not valid JSON: parse error at line 1"));
   write_text(t.path / "pix3d.json", "{\"img\": \"img/chair/0001.png\"}");

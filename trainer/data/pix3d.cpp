@@ -65,7 +65,7 @@ Dataset Dataset::open_pix3d(const fs::path& json_file) {
     auto existing = [&](const char* key) {
       fs::path p = root / relative_inside(json_string(r, key, where), key, where);
       std::error_code ec;
-      if (!fs::is_regular_file(p, ec)) throw Error(where + ": '" + key + "' file " + p.string() + " missing");
+      if (!fs::is_regular_file(p, ec)) throw Error(where + ": '" + key + "' file " + quote(p.string(), 4096) + " missing");
       return p;
     };
     ObjectEntry entry;
@@ -83,7 +83,7 @@ Dataset Dataset::open_pix3d(const fs::path& json_file) {
       view.fov = float(2.0 * std::atan(16.0 / f->get<double>()) * kDegrees);
     entry.views = {view};
     auto [it, fresh] = seen.emplace(std::make_pair(entry.category, entry.id), n);
-    if (!fresh) throw Error(where + ": image " + entry.category + "/" + entry.id + " is listed already by record " + std::to_string(it->second));
+    if (!fresh) throw Error(where + ": image " + quote(entry.category + "/" + entry.id) + " is listed already by record " + std::to_string(it->second));
     d.objects_.push_back(std::move(entry));
   }
   return d;
