@@ -31,7 +31,7 @@ Split parse_split(std::string_view name) {
   if (name == "train") return Split::Train;
   if (name == "val") return Split::Val;
   if (name == "test") return Split::Test;
-  throw Error("unknown split '" + std::string(name) + "' (train, val or test expected)");
+  throw Error("unknown split " + quote(name) + " (train, val or test expected)");
 }
 
 uint64_t object_hash(std::string_view category, std::string_view id) {

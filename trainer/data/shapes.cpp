@@ -67,7 +67,7 @@ std::string category_list() {
 Mesh make_shape(std::string_view category, uint64_t index, uint64_t seed) {
   auto it = std::find_if(kCategories.begin(), kCategories.end(), [&](const Category& c) { return c.name == category; });
   if (it == kCategories.end()) {
-    throw Error("unknown category '" + std::string(category) + "' (known: " + category_list() + ")");
+    throw Error("unknown category " + quote(category) + " (known: " + category_list() + ")");
   }
   // Generators work in units of about the object's size; the minimum thickness is relative to
   // the longest side, which is known only once the object is built, so an object whose longest

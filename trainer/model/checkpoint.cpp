@@ -162,7 +162,7 @@ void restore_checkpoint(const Checkpoint& ckpt, const TrainingState& state, cons
   for (const auto& [name, t] : ints)
     if (!l.counters.count(name) && !skipped(name)) extra.push_back(name);
   if (!extra.empty())
-    throw Error(where + ": tensor '" + extra.front() + "' is not part of this model" +
+    throw Error(where + ": tensor " + quote(extra.front()) + " is not part of this model" +
                 (extra.size() > 1 ? " (nor are " + std::to_string(extra.size() - 1) + " more)" : ""));
 
   for (const auto& [name, t] : l.floats) t->upload(floats.at(name).data);

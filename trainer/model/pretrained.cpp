@@ -103,11 +103,11 @@ PretrainedTrunk load_trunk(const std::filesystem::path& file, const std::vector<
   auto check_in_trunk = [&](const std::string& name) {  // a file tensor: ours, or past the trunk
     const auto k = module_key(name, kFilePrefix);
     if (!k)
-      throw Error(where + ": tensor '" + name + "' is not a features.<i>.* tensor of a converted VGG (scripts/convert_vgg16.py)");
+      throw Error(where + ": tensor " + quote(name) + " is not a features.<i>.* tensor of a converted VGG (scripts/convert_vgg16.py)");
     if (k->index >= modules) return false;
     if (!ours.count(name))
-      throw Error(where + ": tensor '" + name + "' has no place in the model's trunk: its module " + std::to_string(k->index) +
-                  " has no '" + k->key + "'" + model_note);
+      throw Error(where + ": tensor " + quote(name) + " has no place in the model's trunk: its module " + std::to_string(k->index) +
+                  " has no " + quote(k->key) + model_note);
     return true;
   };
   for (const auto& [name, t] : f.tensors)
