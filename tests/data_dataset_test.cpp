@@ -354,7 +354,16 @@ TEST_CASE("r2n2: objects in both trees, in renderings.txt order, unknown synsets
 
   fs::path metadata = render / "03001627" / "chair1" / "rendering" / "rendering_metadata.txt";
   write_text(metadata, "10.5 25.0 0 0.8 25\n200 30.5 0 0.9\n300.25 20 0 0.7 25\n");
-  CHECK(error_of([&] { Dataset::open(t.path); }) == metadata.string() + ": line 2: 5 numbers expected (azimuth elevation in-plane distance-ratio fov)");
+  CHECK(error_of([&] { Dataset::open(t.path); }) == metadata.string() + ": line 2: 5 finite numbers expected (azimuth elevation in-plane distance-ratio fov)");
+  write_text(metadata, "10.5 25.0 0 0.8 25\n\n200 30.5 0 0.9 nan\n300.25 20 0 0.7 25\n");  // the file's line numbers
+  CHECK_THAT(error_of([&] { Dataset::open(t.path); }), Contains("rendering_metadata.txt: line 3: 5 finite numbers expected"));
+  fs::path list = render / "03001627" / "chair1" / "rendering" / "renderings.txt";
+  write_text(list, "02.png\n\n0\x1b[2J.png\n01.png\n");  // a control character is no plain name
+  write_text(metadata, "10.5 25.0 0 0.8 25\n200 30.5 0 0.9 25\n300.25 20 0 0.7 25\n");
+  CHECK(error_of([&] { Dataset::open(t.path); }) == list.string() + ": line 3: '0\\x1b[2J.png' is not a plain file name");
+  write_text(list, "02.png\n03.png\n01.png\n");
+  CHECK(error_of([&] { Dataset::open(t.path); }) == list.string() + ": line 2: '" + (list.parent_path() / "03.png").string() + "' missing");
+  write_text(list, "02.png\n00.png\n01.png\n");
   write_text(metadata, "10.5 25.0 0 0.8 25\n");
   CHECK_THAT(error_of([&] { Dataset::open(t.path); }), Contains("rendering_metadata.txt: 1 views for 3 images"));
   fs::remove_all(vox / "03001627");

@@ -5,7 +5,7 @@
 #   readers and any memory error or undefined behaviour is a finding.
 # - Otherwise, with the tests: nvs-fuzz-replay, every target in one binary, and a test per
 #   target replaying its committed corpus.
-set(NVS_FUZZ_TARGETS binvox mat obj off stl safetensors png config index pix3d)
+set(NVS_FUZZ_TARGETS binvox mat obj off stl safetensors png config index pix3d r2n2)
 set(NVS_FUZZ_LIBS nvs_model nvs_data nvs_engine nlohmann_json::nlohmann_json nvs_warnings)
 if(NVS_FUZZ)
   add_custom_target(fuzz_all)

@@ -114,3 +114,10 @@ record = {"img": "img/chair/0001.png", "mask": "mask/chair/0001.png", "voxel": "
 put("pix3d", "one_record", json.dumps([record]))
 put("pix3d", "two_records", json.dumps([record, {**record, "img": "img/chair/0002.png", "mask": "mask/chair/0002.png", "cam_position": [-1, 0, 0]}]))
 put("pix3d", "same_image_twice", json.dumps([record, record]))  # refused
+
+# R2N2: the target's scratch tree holds one airplane with 00.png and 01.png; the input is its
+# rendering_metadata.txt, and after a NUL byte its renderings.txt.
+metadata = "25.3 26.7 0 0.83 25\n312.1 28.4 0 0.71 25\n"
+put("r2n2", "two_views", metadata)
+put("r2n2", "two_views_listed", metadata + "\0" + "01.png\n00.png\n")
+put("r2n2", "three_views", metadata + "90 30 0 0.8 25\n")  # refused: 3 views for 2 images

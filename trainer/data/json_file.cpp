@@ -1,5 +1,6 @@
 #include "json_file.hpp"
 
+#include <algorithm>
 #include <fstream>
 #include <iterator>
 
@@ -60,7 +61,8 @@ const json& json_array(const json& obj, const char* key, const std::string& wher
 }
 
 bool is_plain_name(std::string_view name) {
-  return !name.empty() && name != "." && name != ".." && name.find_first_of(std::string_view("/\\\0", 3)) == std::string_view::npos;
+  if (name.empty() || name == "." || name == "..") return false;
+  return std::none_of(name.begin(), name.end(), [](char c) { return c == '/' || c == '\\' || static_cast<unsigned char>(c) < 0x20 || c == 0x7f; });
 }
 
 fs::path relative_inside(const std::string& path, const char* key, const std::string& where) {

@@ -21,7 +21,8 @@ int json_int(const nlohmann::json& obj, const char* key, const std::string& wher
 const nlohmann::json& json_array(const nlohmann::json& obj, const char* key, const std::string& where);
 
 // A single path component that names a directory entry: not empty, not "." or "..", no '/',
-// '\\' or NUL. Such a name joined to a directory stays inside it.
+// '\\' or control character (NUL, a newline, an escape). Such a name joined to a directory
+// stays inside it, and a message can name it on one line.
 bool is_plain_name(std::string_view name);
 // A relative path without ".." components, that joined to a directory stays inside it;
 // otherwise an error "WHERE: 'key' path '...' is absolute" (or "... goes up with '..'").

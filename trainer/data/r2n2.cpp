@@ -6,8 +6,7 @@
 // angles and the distance ratio (a fraction of R2N2's maximum camera distance, not object
 // units) are kept in ViewInfo as given, and no image is one of our views (view_index -1).
 #include <algorithm>
-#include <fstream>
-#include <sstream>
+#include <cmath>
 
 #include "dataset.hpp"
 #include "engine/error.hpp"
@@ -19,26 +18,30 @@ namespace nvs::data {
 
 namespace fs = std::filesystem;
 
-// The non-empty lines of a small text file.
-static std::vector<std::string> read_lines(const fs::path& file) {
+// The non-empty lines of a small text file, each with its line number in the file.
+struct NumberedLine {
+  size_t number;
+  std::string text;
+};
+static std::vector<NumberedLine> read_lines(const fs::path& file) {
   const std::string text = read_file_bytes(file);
   TextLines in(text);
-  std::vector<std::string> lines;
+  std::vector<NumberedLine> lines;
   for (std::string_view line; in.next(line);)
-    if (line.find_first_not_of(" \t") != std::string_view::npos) lines.emplace_back(line);
+    if (line.find_first_not_of(" \t") != std::string_view::npos) lines.push_back({in.number(), std::string(line)});
   return lines;
 }
 
 static std::vector<ViewInfo> read_metadata(const fs::path& file) {
   std::vector<ViewInfo> views;
-  auto lines = read_lines(file);
-  for (size_t n = 0; n < lines.size(); ++n) {
-    std::istringstream fields(lines[n]);
-    float azimuth, elevation, in_plane, distance_ratio, fov;
-    std::string extra;
-    if (!(fields >> azimuth >> elevation >> in_plane >> distance_ratio >> fov) || (fields >> extra))
-      throw Error(file.string() + ": line " + std::to_string(n + 1) + ": 5 numbers expected (azimuth elevation in-plane distance-ratio fov)");
-    views.push_back(ViewInfo{azimuth, elevation, distance_ratio, fov, -1});
+  for (const auto& [number, line] : read_lines(file)) {
+    auto words = split_words(line);
+    float v[5];
+    bool ok = words.size() == 5;
+    for (size_t i = 0; ok && i < 5; ++i) ok = parse_float(words[i], v[i]) && std::isfinite(v[i]);
+    if (!ok)
+      throw Error(file.string() + ": line " + std::to_string(number) + ": 5 finite numbers expected (azimuth elevation in-plane distance-ratio fov)");
+    views.push_back(ViewInfo{v[0], v[1], v[3], v[4], -1});
   }
   return views;
 }
@@ -49,14 +52,13 @@ static std::vector<fs::path> rendering_images(const fs::path& rendering_dir) {
   fs::path list = rendering_dir / "renderings.txt";
   std::error_code ec;
   if (fs::exists(list, ec)) {
-    auto lines = read_lines(list);
-    for (size_t n = 0; n < lines.size(); ++n) {
-      const std::string& line = lines[n];
+    for (const auto& [number, line] : read_lines(list)) {
       size_t begin = line.find_first_not_of(" \t"), end = line.find_last_not_of(" \t");
       std::string name = line.substr(begin, end + 1 - begin);
-      if (!is_plain_name(name)) throw Error(list.string() + ": line " + std::to_string(n + 1) + ": " + quote(name) + " is not a plain file name");
+      const std::string where = list.string() + ": line " + std::to_string(number);
+      if (!is_plain_name(name)) throw Error(where + ": " + quote(name) + " is not a plain file name");
       fs::path image = rendering_dir / name;
-      if (!fs::is_regular_file(image, ec)) throw Error(list.string() + ": line " + std::to_string(n + 1) + ": " + image.string() + " missing");
+      if (!fs::is_regular_file(image, ec)) throw Error(where + ": " + quote(image.string(), 4096) + " missing");
       images.push_back(image);
     }
     return images;

@@ -57,7 +57,7 @@ StoreWriter::StoreWriter(fs::path dir, int views, const RenderOptions& render, i
 }
 
 fs::path StoreWriter::object_dir(const StoreObject& o) const {
-  if (!is_plain_name(o.category) || !is_plain_name(o.id)) throw Error("object '" + o.category + "/" + o.id + "': not plain names");
+  if (!is_plain_name(o.category) || !is_plain_name(o.id)) throw Error("object " + quote(o.category + "/" + o.id) + ": not plain names");
   return dir_ / o.category / o.id;
 }
 
