@@ -3,7 +3,7 @@
 each format, and a few near misses, so that libFuzzer starts from inputs that reach deep into
 each reader. Run from anywhere: python3 tests/fuzz/make_seeds.py. Standard library only.
 Inputs that a fuzz run found to crash or hang are added to the corpus by hand, named
-crash-<what>, and to a regression test (tests/fuzz_regression.sh runs the whole corpus)."""
+crash-<what>; the suite replays the whole corpus (the fuzz_corpus.* tests, nvs-fuzz-replay)."""
 import json, os, struct, zlib
 
 ROOT = os.path.join(os.path.dirname(os.path.abspath(__file__)), "corpus")
