@@ -55,11 +55,13 @@ TexelBlock texel_block(int64_t M, int64_t N, int64_t K, bool trans_a, uint32_t s
   if (subgroup == 8 && M > 16 && N <= 32 && K >= 1024) {
     const uint32_t tg = uint32_t(N + 3) / 4;
     // Rows per invocation, measured (bench/RESULTS.md): with A stored K x M each lane reads TM
-    // consecutive elements of a row, so more rows read longer runs: 64 for up to 8 columns (the
-    // paper decoder's first layer: 62-66 ms against 90 with 32), 32 for more (the linear layer's
-    // 24: 28 ms against 37 with 64 and 36 with 16); with A stored M x K, 16 for more than 8
-    // columns (19.5-19.9 ms against 20.8-25.0 with 32), else 32.
-    const uint32_t tm = trans_a ? (tg <= 2 ? 64 : 32) : (tg <= 2 ? 32 : 16);
+    // consecutive elements of a row, so more rows read longer runs: 128 for up to 8 columns (the
+    // paper decoder's first layer, a scatter that skips its products outside the input: 35-37
+    // ms against 42-48 with 64, whose 1,024 accumulators held 58% zeros; 256 was no faster and
+    // took 200 s to compile against 50), 32 for more (the linear layer's 24: 28 ms against 37
+    // with 64 and 36 with 16); with A stored M x K, 16 for more than 8 columns (19.5-19.9 ms
+    // against 20.8-25.0 with 32), else 32.
+    const uint32_t tm = trans_a ? (tg <= 2 ? 128 : 32) : (tg <= 2 ? 32 : 16);
     return {8, 1, tm, tg, true};
   }
   // 32 columns a workgroup when N is at most 32; 96 (TG 3) when 128 would compute at least 8/7
@@ -151,6 +153,7 @@ struct Pass {
   bool k_list = false;
   int64_t split = 1, k_chunk = 0;  // k_chunk: elements of K a split-K slice, or entries of k_texels
   int64_t phases = 1;  // > 1: the stride phases of a backward-data pass in one dispatch (merge_phases())
+  std::array<uint32_t, 3> reach{};  // a scatter's products that land inside, per axis (gemm_maps.glsl's REACH_*)
   ConvPush push{};
   Tensor a_index_t, b_start_t;
 };
@@ -192,6 +195,7 @@ struct Conv::Impl {
   void finish(Pass& pass, Layout& b_layout);
   void merge_phases(std::vector<Pass>& phases, Layout& b_layout);
   bool plan_scatter(int64_t gathered);
+  std::array<uint32_t, 3> reach_masks() const;
   void col2im(Recorder& rec, const Tensor& gx, const Tensor& bias) const;
   void to_read_units(std::vector<int32_t>& starts, const Layout& b_layout) const;
   std::string shapes() const;
@@ -400,10 +404,35 @@ bool Conv::Impl::plan_scatter(int64_t gathered) {
       for (int64_t k = 0; k < P.K; ++k) P.a_index[size_t(m * P.lda + k)] = int32_t(k * P.M + m);  // w[co = k][m]
   }
   for (int64_t co = 0; co < G.cout; ++co) P.b_start.push_back(int32_t(S.offset(co, {}, {0, 0, 0})));
+  // With lanes along K, a block of whole runs of taps holds every column: the products that land
+  // outside the input are known per block row and column, and skipped. The paper decoder's first
+  // layer (k4 s2 p1 from 2^3 at batch 1) has 58% of them: its forward went from 54.5-55.9 to
+  // 35.0-37.2 ms with the taller block this allows (texel_block(); bench/RESULTS.md); what is
+  // left is its 268 MB of weight texel reads.
+  const TexelBlock t = block(P);
+  if (texel() && !S.interleave && t.lanes_k && t.tm % taps == 0 && t.columns() >= P.N) P.reach = reach_masks();
   finish(P, S);
   scratch_cols = Tensor::empty(ctx, {M * N});
   use_scatter = true;
   return true;
+}
+
+// gemm_maps.glsl's REACH_Z, _Y, _X for the scatter: bit 8 + k g + o of axis a set when tap k
+// from grid point o lands inside the input (s o - p + k in [0, in)); all 0 where an axis does
+// not fit the bits.
+std::array<uint32_t, 3> Conv::Impl::reach_masks() const {
+  std::array<uint32_t, 3> r{};
+  for (int a = 0; a < 3; ++a) {
+    const int64_t k = g.k[a], n = g.out[a];
+    if (k > 15 || n > 15 || k * n > 24) return {};
+    r[size_t(a)] = uint32_t(k | n << 4);
+    for (int64_t kk = 0; kk < k; ++kk)
+      for (int64_t o = 0; o < n; ++o) {
+        const int64_t x = g.s[a] * o - g.p[a] + kk;
+        if (x >= 0 && x < g.in[a]) r[size_t(a)] |= 1u << (8 + kk * n + o);
+      }
+  }
+  return r;
 }
 
 void Conv::Impl::col2im(Recorder& rec, const Tensor& gx, const Tensor& bias) const {
@@ -616,7 +645,8 @@ void Conv::Impl::core(Recorder& rec, const std::string& stem, const Pass& pass, 
     const TexelBlock t = block(pass);
     // Dense C in whole vec4s (gemm_texel.glsl's C_VEC4): the weight passes, a scatter's columns.
     const uint32_t c_vec4 = !grid && push.N % 4 == 0 && push.c_off % 4 == 0 ? 1 : 0;
-    spec = {t.wx, t.wy, ta, tb, t.tm, t.tg, 0, grid, bias, il, phased, kl, t.lanes_k ? 1u : 0u, c_vec4, compact(pass) ? 1u : 0u};
+    spec = {t.wx, t.wy, ta, tb, t.tm, t.tg, 0, grid, bias, il, phased, kl, t.lanes_k ? 1u : 0u, c_vec4, compact(pass) ? 1u : 0u,
+            pass.reach[0], pass.reach[1], pass.reach[2]};
     rows = t.rows(), cols = t.columns();
   } else {
     spec = {kTiledLocal, kTiledLocal, ta, tb, kTiledBlock, kTiledBlock, kTiledK, grid, bias, il, phased}, rows = cols = kTiledBlock;

@@ -124,8 +124,14 @@ void main() {
         }
       }
     }
-    [[unroll]] for (int c = 0; c < 4; ++c)[[unroll]] for (int i = 0; i < TM; ++i)[[unroll]] for (int g = 0; g < TG; ++g)
-      acc[i][g] = fma(vec4(a[i][c]), b[c][g], acc[i][g]);
+    [[unroll]] for (int c = 0; c < 4; ++c)[[unroll]] for (int i = 0; i < TM; ++i)[[unroll]] for (int g = 0; g < TG; ++g) {
+      if (!REACH) {
+        acc[i][g] = fma(vec4(a[i][c]), b[c][g], acc[i][g]);
+      } else {  // a scatter's products that land inside, only (gemm_maps.glsl)
+        [[unroll]] for (int q = 0; q < 4; ++q)
+          if (reaches(i, 4 * g + q)) acc[i][g][q] = fma(a[i][c], b[c][g][q], acc[i][g][q]);
+      }
+    }
   }
 
   if (LANES_K) {
