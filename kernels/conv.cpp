@@ -153,7 +153,8 @@ struct Pass {
   bool k_list = false;
   int64_t split = 1, k_chunk = 0;  // k_chunk: elements of K a split-K slice, or entries of k_texels
   int64_t phases = 1;  // > 1: the stride phases of a backward-data pass in one dispatch (merge_phases())
-  std::array<uint32_t, 3> reach{};  // a scatter's products that land inside, per axis (gemm_maps.glsl's REACH_*)
+  std::array<uint32_t, 3> reach{};  // the products that land inside, per axis (gemm_maps.glsl's REACH_*)
+  uint32_t tap_steps = 0;           // a forward's steps a channel, with reach (gemm_maps.glsl's TAP_STEPS)
   ConvPush push{};
   Tensor a_index_t, b_start_t;
 };
@@ -195,6 +196,7 @@ struct Conv::Impl {
   void finish(Pass& pass, Layout& b_layout);
   void merge_phases(std::vector<Pass>& phases, Layout& b_layout);
   bool plan_scatter(int64_t gathered);
+  void plan_forward_reach(const Layout& X);
   std::array<uint32_t, 3> reach_masks() const;
   void col2im(Recorder& rec, const Tensor& gx, const Tensor& bias) const;
   void to_read_units(std::vector<int32_t>& starts, const Layout& b_layout) const;
@@ -258,6 +260,7 @@ void Conv::Impl::plan() {
   fwd.push.oz = int32_t(G.out[1] * G.out[2]), fwd.push.oy = int32_t(G.out[2]), fwd.push.ox = 1, fwd.push.batch = int32_t(G.batch);
   wgt.b_start = fwd.b_start;  // the weight pass reads x at the same offsets (below)
   if (compact(fwd)) compact_columns(fwd, X, {0, 0, 0}, G.out);  // output o is grid point o
+  plan_forward_reach(X);
   finish(fwd, X);
 
   // Backward-data: x[i] gets w[k] gy[o] where i + p = s o + d k. Per phase r of i + p the
@@ -417,9 +420,30 @@ bool Conv::Impl::plan_scatter(int64_t gathered) {
   return true;
 }
 
-// gemm_maps.glsl's REACH_Z, _Y, _X for the scatter: bit 8 + k g + o of axis a set when tap k
-// from grid point o lands inside the input (s o - p + k in [0, in)); all 0 where an axis does
-// not fit the bits.
+// The forward's products that multiply the input's zero padding, skipped (gemm_maps.glsl's
+// REACH_* with TAP_STEPS) where lanes along K can take whole channels, so that every lane has
+// the same taps at each step, and the block's columns are the output box row by row, a texel a
+// row: batch 1 or a few samples on a small grid, as the backward-data of the paper decoder's
+// first layer (58% of its products, each adding exactly 0 with finite weights: 51.0-52.1 ms ->
+// 30.1-30.9, bench/RESULTS.md).
+void Conv::Impl::plan_forward_reach(const Layout& X) {
+  const Geometry& G = g;
+  const int64_t taps = prod(G.k);
+  const TexelBlock t = block(fwd);  // A is the weight as stored (taps % 4 == 0 makes lda == K)
+  if (!texel() || X.interleave || !t.lanes_k || taps % 4 || t.columns() < fwd.N || G.out[2] > 4 || X.g[2] % 4) return;
+  for (int a = 0; a < 3; ++a)
+    if (G.d[a] != 1) return;
+  std::vector<int32_t> rows;  // one texel a row of the output box, samples outer
+  for (int64_t b = 0; b < X.batch; ++b)
+    for (int64_t z = 0; z < G.out[0]; ++z)
+      for (int64_t y = 0; y < G.out[1]; ++y) rows.push_back(int32_t((b * X.g3() + (z * X.g[1] + y) * X.g[2]) / 4));
+  if (rows != fwd.groups) return;
+  fwd.reach = reach_masks();
+  if (fwd.reach[2]) fwd.tap_steps = uint32_t(taps / 4);
+}
+
+// gemm_maps.glsl's REACH_Z, _Y, _X: bit 8 + k g + o of axis a set when tap k from output point o
+// lands inside the input (s o - p + k in [0, in)); all 0 where an axis does not fit the bits.
 std::array<uint32_t, 3> Conv::Impl::reach_masks() const {
   std::array<uint32_t, 3> r{};
   for (int a = 0; a < 3; ++a) {
@@ -646,7 +670,7 @@ void Conv::Impl::core(Recorder& rec, const std::string& stem, const Pass& pass, 
     // Dense C in whole vec4s (gemm_texel.glsl's C_VEC4): the weight passes, a scatter's columns.
     const uint32_t c_vec4 = !grid && push.N % 4 == 0 && push.c_off % 4 == 0 ? 1 : 0;
     spec = {t.wx, t.wy, ta, tb, t.tm, t.tg, 0, grid, bias, il, phased, kl, t.lanes_k ? 1u : 0u, c_vec4, compact(pass) ? 1u : 0u,
-            pass.reach[0], pass.reach[1], pass.reach[2]};
+            pass.reach[0], pass.reach[1], pass.reach[2], pass.tap_steps};
     rows = t.rows(), cols = t.columns();
   } else {
     spec = {kTiledLocal, kTiledLocal, ta, tb, kTiledBlock, kTiledBlock, kTiledK, grid, bias, il, phased}, rows = cols = kTiledBlock;

@@ -36,27 +36,34 @@ layout(constant_id = 11) const bool K_LIST = false;
 int step_begin() { return K_LIST ? int(gl_WorkGroupID.z) * p.k_chunk : k_begin() / 4; }
 int step_end() { return K_LIST ? min(tab[p.N], step_begin() + p.k_chunk) : (k_end() + 3) / 4; }
 int step_texel(int j) { return K_LIST ? tab[p.N + 1 + j] : j; }
-// REACH_Z, _Y, _X (gemm_texel with LANES_K: a scatter, conv.cpp's plan_scatter): rows are
-// (channel, tap), columns (sample, grid point; not interleaved), and a block holds whole runs of
-// the taps and every column (the block's column is the column), so which of its products land
-// outside the input, where col2im.comp never reads them, is known when the pipeline is made;
-// they are not computed (their C stays 0). Per axis: bits 0-3 the kernel size k, 4-7 the grid
-// size g, bit 8 + k' g + o set when tap k' from grid point o lands inside. 0: all computed.
+// REACH_Z, _Y, _X (gemm_texel with LANES_K; conv.cpp's plan_scatter, plan_forward_reach): a
+// product whose tap from its output point lands outside the input multiplies the input's zero
+// padding (a forward) or is never read (a scatter's, by col2im.comp). Where a block holds every
+// column and the taps of its rows (a scatter: rows (channel, tap), whole runs of the taps) or of
+// its steps (a forward, with TAP_STEPS) are known when the pipeline is made, such products are
+// not computed. Per axis: bits 0-3 the kernel size k, 4-7 the output grid's size g, bit
+// 8 + k' g + o set when tap k' from point o lands inside; 0: all computed. A scatter's columns
+// are (sample, point); a forward's (COMPACT) four per row of the output box, those past g unstored.
 layout(constant_id = 15) const uint REACH_Z = 0;
 layout(constant_id = 16) const uint REACH_Y = 0;
 layout(constant_id = 17) const uint REACH_X = 0;
+// TAP_STEPS: K is (channel, tap) with taps a multiple of 4, TAP_STEPS = taps / 4 steps a
+// channel; lanes along K take whole channels (gemm_texel.glsl).
+layout(constant_id = 18) const int TAP_STEPS = 0;
 const bool REACH = REACH_X != 0u;
 int reach_size(uint axis, int shift) { return int((axis >> shift) & 15u); }
 bool axis_reaches(uint axis, int tap, int point) { return ((axis >> (8 + tap * reach_size(axis, 4) + point)) & 1u) != 0u; }
-// Whether block row i's tap from block column c's grid point lands inside (with REACH).
-bool reaches(int i, int c) {
+// Whether tap t (with REACH) from block column c's output point lands inside.
+bool reaches(int t, int c) {
   const int ky = reach_size(REACH_Y, 0), kx = reach_size(REACH_X, 0), gy = reach_size(REACH_Y, 4), gx = reach_size(REACH_X, 4);
-  const int t = i % (reach_size(REACH_Z, 0) * ky * kx), point = c % (reach_size(REACH_Z, 4) * gy * gx);
-  return axis_reaches(REACH_Z, t / (ky * kx), point / (gy * gx)) && axis_reaches(REACH_Y, t / kx % ky, point / gx % gy) &&
-         axis_reaches(REACH_X, t % kx, point % gx);
+  const int row = TAP_STEPS > 0 ? 4 : gx;  // columns a row of the output box
+  const int point = c % (reach_size(REACH_Z, 4) * gy * row), x = point % row, y = point / row % gy, z = point / (row * gy);
+  t %= reach_size(REACH_Z, 0) * ky * kx;
+  return x < gx && axis_reaches(REACH_Z, t / (ky * kx), z) && axis_reaches(REACH_Y, t / kx % ky, y) && axis_reaches(REACH_X, t % kx, x);
 }
 #else
 const bool REACH = false;
+const int TAP_STEPS = 0;
 bool reaches(int i, int c) { return true; }
 #define B_START(i, ld) ((i) * (ld))
 int b_texel_column(int t) { return t; }

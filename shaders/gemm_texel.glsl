@@ -25,7 +25,7 @@ layout(constant_id = 4) const int TM = 32;  // a multiple of 4
 layout(constant_id = 5) const int TG = 4;
 // LANES_K: the lanes along x (a whole subgroup: the host takes it only where the workgroup's
 // x is the subgroup size) share their rows and columns and split K, lane lx taking steps lx,
-// lx + wx, ...; their sums meet by subgroupAdd before the stores. For products of a few
+// lx + wx, ... (runs of steps with TAP_STEPS); their sums meet by subgroupAdd before the stores. For products of a few
 // columns and a long K (a linear layer's batch of 22, a convolution at batch 1 on 2^3): lanes
 // along N computed columns past N, and a block's rows of A, K apart, were each read a texel at
 // a time; lanes along K read consecutive texels of each row.
@@ -80,9 +80,12 @@ void main() {
   vec4 acc[TM][TG];
   [[unroll]] for (int i = 0; i < TM; ++i)[[unroll]] for (int g = 0; g < TG; ++g) acc[i][g] = vec4(0);
 
-  const int j_end = step_end();
-  for (int j = step_begin() + (LANES_K ? lx : 0); j < j_end; j += LANES_K ? wx : 1) {
-    const int s = step_texel(j), k = 4 * s;
+  // Lanes along K take every wx-th step or, with TAP_STEPS (gemm_maps.glsl), every wx-th run of
+  // TAP_STEPS steps, one channel's taps, unrolled so that step r's taps are known here.
+  const int j_end = step_end(), run = TAP_STEPS > 0 ? TAP_STEPS : 1;
+  for (int j0 = step_begin() + (LANES_K ? lx * run : 0); j0 < j_end; j0 += (LANES_K ? wx : 1) * run)
+  [[unroll]] for (int r = 0; r < run; ++r) {
+    const int j = j0 + r, s = step_texel(j), k = 4 * s;
     vec4 a[TM];     // a[i][c] = op(A)[m_i][k + c]
     vec4 b[4][TG];  // b[c][g] = op(B)[k + c][group g]
     // The TM A texels of this step: row t's (k..k+3) without TRANS_A; with it, row
@@ -127,9 +130,9 @@ void main() {
     [[unroll]] for (int c = 0; c < 4; ++c)[[unroll]] for (int i = 0; i < TM; ++i)[[unroll]] for (int g = 0; g < TG; ++g) {
       if (!REACH) {
         acc[i][g] = fma(vec4(a[i][c]), b[c][g], acc[i][g]);
-      } else {  // a scatter's products that land inside, only (gemm_maps.glsl)
+      } else {  // the products that land inside, only (gemm_maps.glsl): taps along M or K
         [[unroll]] for (int q = 0; q < 4; ++q)
-          if (reaches(i, 4 * g + q)) acc[i][g][q] = fma(a[i][c], b[c][g][q], acc[i][g][q]);
+          if (reaches(TAP_STEPS > 0 ? 4 * r + c : i, 4 * g + q)) acc[i][g][q] = fma(a[i][c], b[c][g][q], acc[i][g][q]);
       }
     }
   }
