@@ -58,9 +58,9 @@ TexelBlock texel_block(int64_t M, int64_t N, int64_t K, bool trans_a, uint32_t s
     // consecutive elements of a row, so more rows read longer runs: 128 for up to 8 columns (the
     // paper decoder's first layer, a scatter that skips its products outside the input: 35-37
     // ms against 42-48 with 64, whose 1,024 accumulators held 58% zeros; 256 was no faster and
-    // took 200 s to compile against 50), 32 for more (the linear layer's 24: 28 ms against 37
-    // with 64 and 36 with 16); with A stored M x K, 16 for more than 8 columns (19.5-19.9 ms
-    // against 20.8-25.0 with 32), else 32.
+    // its first run took 200 s, compiling, against 50), 32 for more (the linear layer's 24: 28
+    // ms against 37 with 64 and 36 with 16); with A stored M x K, 16 for more than 8 columns
+    // (19.5-19.9 ms against 20.8-25.0 with 32), else 32.
     const uint32_t tm = trans_a ? (tg <= 2 ? 128 : 32) : (tg <= 2 ? 32 : 16);
     return {8, 1, tm, tg, true};
   }

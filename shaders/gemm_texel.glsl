@@ -25,10 +25,11 @@ layout(constant_id = 4) const int TM = 32;  // a multiple of 4
 layout(constant_id = 5) const int TG = 4;
 // LANES_K: the lanes along x (a whole subgroup: the host takes it only where the workgroup's
 // x is the subgroup size) share their rows and columns and split K, lane lx taking steps lx,
-// lx + wx, ... (runs of steps with TAP_STEPS); their sums meet by subgroupAdd before the stores. For products of a few
-// columns and a long K (a linear layer's batch of 22, a convolution at batch 1 on 2^3): lanes
-// along N computed columns past N, and a block's rows of A, K apart, were each read a texel at
-// a time; lanes along K read consecutive texels of each row.
+// lx + wx, ... (runs of steps with TAP_STEPS); their sums meet by subgroupAdd before the
+// stores. For products of a few columns and a long K (a linear layer's batch of 22, a
+// convolution at batch 1 on 2^3): lanes along N computed columns past N, and a block's rows
+// of A, K apart, were each read a texel at a time; lanes along K read consecutive texels of
+// each row.
 layout(constant_id = 12) const bool LANES_K = false;
 // C_VEC4: C is dense in whole vec4s (no grid map; N, c_off and the slices' stride multiples of
 // 4, which the host checks), so each group of four columns is stored as one vec4: storage
