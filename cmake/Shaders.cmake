@@ -1,17 +1,34 @@
-# nvs_embed_shaders(TARGET name SOURCES a.comp b.comp ... INCLUDE_DIR dir)
+# nvs_embed_shaders(TARGET name SOURCES a.comp b.comp ... [STORE64 a.comp ...] INCLUDE_DIR dir)
 #
 # Compiles each GLSL file (compute, vertex or fragment) to SPIR-V (Vulkan 1.2) with glslangValidator at build time into a
 # C header holding a uint32_t array, and builds a static library whose registry
 # (nvs::shaders::spirv(name)) returns each array by the file's stem. glslangValidator writes a
 # depfile, so a change to an included .glsl file rebuilds exactly the shaders that include it.
+# The STORE64 files (also in SOURCES) are compiled a second time with STORE64 defined, as
+# <stem>_store64 (shaders/store64.glsl: their vec4 stores as 64-bit words, for devices with
+# shaderInt64; kernels/dispatch.cpp's pipeline() takes that build where the device has it).
 function(nvs_embed_shaders)
-  cmake_parse_arguments(ARG "" "TARGET;INCLUDE_DIR" "SOURCES" ${ARGN})
+  cmake_parse_arguments(ARG "" "TARGET;INCLUDE_DIR" "SOURCES;STORE64" ${ARGN})
   set(out_dir ${CMAKE_CURRENT_BINARY_DIR}/spirv)
   file(MAKE_DIRECTORY ${out_dir})
   set(headers "")
   set(includes "")
   set(entries "")
+  set(builds "")
   foreach(src ${ARG_SOURCES})
+    list(APPEND builds "${src}|")
+  endforeach()
+  foreach(src ${ARG_STORE64})
+    list(APPEND builds "${src}|STORE64")
+  endforeach()
+  foreach(build ${builds})
+    string(REPLACE "|" ";" parts "${build}")
+    list(GET parts 0 src)
+    list(LENGTH parts n)
+    set(define "")
+    if(n GREATER 1)
+      list(GET parts 1 define)
+    endif()
     # A compute shader is named by its stem (fill.comp -> "fill"); other stages keep their
     # stage in the name (render_mesh.vert -> "render_mesh_vert") so a stage pair can share a stem.
     get_filename_component(stem ${src} NAME_WE)
@@ -20,11 +37,17 @@ function(nvs_embed_shaders)
       string(SUBSTRING ${ext} 1 -1 stage)
       set(stem ${stem}_${stage})
     endif()
+    set(define_flags "")
+    if(define)
+      string(TOLOWER ${define} suffix)
+      set(stem ${stem}_${suffix})
+      set(define_flags -D${define})
+    endif()
     get_filename_component(abs ${src} ABSOLUTE)
     set(header ${out_dir}/${stem}.spv.h)
     add_custom_command(
       OUTPUT ${header}
-      COMMAND ${GLSLANG_VALIDATOR} --target-env vulkan1.2 -Os -I${ARG_INCLUDE_DIR}
+      COMMAND ${GLSLANG_VALIDATOR} --target-env vulkan1.2 -Os ${define_flags} -I${ARG_INCLUDE_DIR}
               --vn nvs_spirv_${stem} --depfile ${header}.d -o ${header} ${abs}
       DEPENDS ${abs}
       DEPFILE ${header}.d
@@ -44,13 +67,19 @@ function(nvs_embed_shaders)
 #include <string>
 @includes@
 namespace nvs::shaders {
-std::span<const uint32_t> spirv(std::string_view name) {
-  static const std::map<std::string, std::span<const uint32_t>, std::less<>> table = {
+namespace {
+const std::map<std::string, std::span<const uint32_t>, std::less<>>& table() {
+  static const std::map<std::string, std::span<const uint32_t>, std::less<>> t = {
 @entries@  };
-  auto it = table.find(name);
-  if (it == table.end()) throw std::out_of_range("no embedded shader named '" + std::string(name) + "'");
+  return t;
+}
+}  // namespace
+std::span<const uint32_t> spirv(std::string_view name) {
+  auto it = table().find(name);
+  if (it == table().end()) throw std::out_of_range("no embedded shader named '" + std::string(name) + "'");
   return it->second;
 }
+bool has(std::string_view name) { return table().find(name) != table().end(); }
 }  // namespace nvs::shaders
 ]=] @ONLY)
   add_library(${ARG_TARGET} STATIC ${registry} ${headers})

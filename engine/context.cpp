@@ -57,7 +57,8 @@ Context::Context(ContextOptions opts) : profiler_(opts.profile || env_flag("NVS_
   VkPhysicalDeviceVulkan11Features en11{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_VULKAN_1_1_FEATURES, &en12};
   en11.storageBuffer16BitAccess = have11.storageBuffer16BitAccess;
   VkPhysicalDeviceFeatures2 en{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_FEATURES_2, &en11};
-  en.features.shaderInt64 = have.features.shaderInt64;
+  if (!opts.int64) profile_.int64 = false;
+  en.features.shaderInt64 = profile_.int64 && have.features.shaderInt64;
   en.features.robustBufferAccess = VK_FALSE;
 
   std::vector<const char*> exts;

@@ -25,6 +25,7 @@ struct ContextOptions {
   bool profile = false;  // also switched on by NVS_PROFILE=1
   bool persistent_pipeline_cache = true;
   bool push_descriptors = true;  // off: pooled descriptor sets even where push descriptors exist
+  bool int64 = true;  // off: shaderInt64 left off, so kernels take the builds a device without it runs
   std::optional<std::filesystem::path> cache_dir;  // overrides $XDG_CACHE_HOME/nvs
 };
 

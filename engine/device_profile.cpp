@@ -72,6 +72,7 @@ DeviceProfile read_device_profile(VkPhysicalDevice pd, uint32_t index) {
   for (int i = 0; i < 3; ++i) p.max_workgroup_count[size_t(i)] = lim.maxComputeWorkGroupCount[i];
   p.fp16 = f12.shaderFloat16;
   p.int8 = f12.shaderInt8;
+  p.int64 = feats.features.shaderInt64;
   p.cooperative_matrix = has_ext("VK_KHR_cooperative_matrix");
   p.push_descriptors = has_ext(VK_KHR_PUSH_DESCRIPTOR_EXTENSION_NAME);
 

@@ -36,6 +36,7 @@ struct DeviceProfile {
   float timestamp_period = 0;  // nanoseconds per tick; 0 without timestamp support
   bool timestamps = false;
   bool fp16 = false, int8 = false, cooperative_matrix = false, push_descriptors = false;
+  bool int64 = false;  // shaderInt64: the STORE64 builds of shaders (kernels/dispatch.cpp)
   bool uma = false;               // device-local memory the host can map: no staging copies
   uint64_t device_local_bytes = 0;
   bool compute_graphics_queue = false;  // a queue family with compute and graphics

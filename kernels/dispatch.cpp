@@ -10,7 +10,10 @@ namespace nvs::kernels {
 
 const Pipeline& pipeline(Context& ctx, const std::string& shader, const std::string& name, std::vector<BindingKind> bindings,
                          std::vector<uint32_t> spec, uint32_t push_bytes) {
-  return ctx.pipelines().get({name, shaders::spirv(shader), std::move(bindings), std::move(spec), push_bytes});
+  // A shader's STORE64 build where there is one and the device has shaderInt64 (shaders/store64.glsl).
+  const std::string wide = shader + "_store64";
+  const bool store64 = ctx.profile().int64 && shaders::has(wide);
+  return ctx.pipelines().get({name, shaders::spirv(store64 ? wide : shader), std::move(bindings), std::move(spec), push_bytes});
 }
 
 Grid grid_1d(Context& ctx, uint64_t invocations, uint32_t local) {

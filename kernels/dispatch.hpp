@@ -12,7 +12,8 @@
 
 namespace nvs::kernels {
 
-// The pipeline for shaders/<shader>.comp; `name` labels it in profiles and errors.
+// The pipeline for shaders/<shader>.comp (its STORE64 build where the device has shaderInt64);
+// `name` labels it in profiles and errors.
 const Pipeline& pipeline(Context& ctx, const std::string& shader, const std::string& name, std::vector<BindingKind> bindings,
                          std::vector<uint32_t> spec, uint32_t push_bytes);
 

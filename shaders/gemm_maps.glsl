@@ -53,18 +53,22 @@ layout(constant_id = 18) const int TAP_STEPS = 0;
 const bool REACH = REACH_X != 0u;
 int reach_size(uint axis, int shift) { return int((axis >> shift) & 15u); }
 bool axis_reaches(uint axis, int tap, int point) { return ((axis >> (8 + tap * reach_size(axis, 4) + point)) & 1u) != 0u; }
-// Whether tap t (with REACH) from block column c's output point lands inside.
-bool reaches(int t, int c) {
+// Whether the product of block row i, step element c (step r of a run) and block column n
+// lands inside (with REACH). A weight pass (K_LIST) knows only the x axis: element c of a step
+// is output point x = c (its texels start rows), column n tap x = n % kx (kx divides 4).
+bool reaches(int r, int c, int i, int n) {
   const int ky = reach_size(REACH_Y, 0), kx = reach_size(REACH_X, 0), gy = reach_size(REACH_Y, 4), gx = reach_size(REACH_X, 4);
+  if (K_LIST) return c < gx && axis_reaches(REACH_X, n % kx, c);
+  int t = TAP_STEPS > 0 ? 4 * r + c : i;
   const int row = TAP_STEPS > 0 ? 4 : gx;  // columns a row of the output box
-  const int point = c % (reach_size(REACH_Z, 4) * gy * row), x = point % row, y = point / row % gy, z = point / (row * gy);
+  const int point = n % (reach_size(REACH_Z, 4) * gy * row), x = point % row, y = point / row % gy, z = point / (row * gy);
   t %= reach_size(REACH_Z, 0) * ky * kx;
   return x < gx && axis_reaches(REACH_Z, t / (ky * kx), z) && axis_reaches(REACH_Y, t / kx % ky, y) && axis_reaches(REACH_X, t % kx, x);
 }
 #else
 const bool REACH = false;
 const int TAP_STEPS = 0;
-bool reaches(int i, int c) { return true; }
+bool reaches(int r, int c, int i, int n) { return true; }
 #define B_START(i, ld) ((i) * (ld))
 int b_texel_column(int t) { return t; }
 int a_offset() { return p.a_off; }

@@ -7,6 +7,7 @@
 // M, N, K. Lanes of a subgroup run along N so their B reads are contiguous, or, with LANES_K,
 // along K.
 #extension GL_KHR_shader_subgroup_arithmetic : require
+#include "store64.glsl"
 #include "common.glsl"
 #include "gemm_push.glsl"
 layout(local_size_x_id = 0, local_size_y_id = 1) in;
@@ -16,6 +17,7 @@ layout(binding = 0) uniform samplerBuffer A;
 layout(binding = 1) uniform samplerBuffer B;
 layout(binding = 2) buffer Cbuf { float C[]; };
 layout(binding = 2) buffer Cbuf4 { vec4 C4[]; };
+WORDS_VIEW(2, Cbuf8, C8)
 #include "gemm_maps.glsl"
 
 // The register block: TM rows x 4 TG columns of C per invocation. Larger than the register
@@ -45,7 +47,7 @@ void store_c4(int col, int m, vec4 v) {
 #ifdef IMPLICIT
   if (HAS_BIAS) r += bias[p.bias_off + m];
 #endif
-  C4[idx] = r;
+  STORE_VEC4(C8, C4, idx, r);
 }
 
 // The texel index of A texel t of step s (k = 4 s); a macro, as arrays passed to functions
@@ -133,7 +135,7 @@ void main() {
         acc[i][g] = fma(vec4(a[i][c]), b[c][g], acc[i][g]);
       } else {  // the products that land inside, only (gemm_maps.glsl): taps along M or K
         [[unroll]] for (int q = 0; q < 4; ++q)
-          if (reaches(TAP_STEPS > 0 ? 4 * r + c : i, 4 * g + q)) acc[i][g][q] = fma(a[i][c], b[c][g][q], acc[i][g][q]);
+          if (reaches(r, c, i, 4 * g + q)) acc[i][g][q] = fma(a[i][c], b[c][g][q], acc[i][g][q]);
       }
     }
   }

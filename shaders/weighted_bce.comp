@@ -10,6 +10,7 @@
 //   MODE 1, one invocation per output: loss = the sum of every chunk's, dp[b][k] = the sum of
 //          sample b's chunks' (in chunk order: the same result on every run).
 #extension GL_KHR_shader_subgroup_arithmetic : require
+#include "store64.glsl"
 #include "common.glsl"
 layout(local_size_x_id = 0) in;
 layout(constant_id = 1) const int MODE = 0;
@@ -27,6 +28,7 @@ layout(binding = 1) readonly buffer P { float pr[]; };
 layout(binding = 2) readonly buffer T { float t[]; };
 layout(binding = 3) writeonly buffer DVOut { float dv[]; };
 layout(binding = 3) writeonly buffer DVOut4 { vec4 dv4[]; };
+WORDS_VIEW(3, DVOut8, dv8)
 layout(binding = 4) buffer Part { float part[]; };  // B x chunks x (1 + K): loss, dp[0..K)
 layout(binding = 5) writeonly buffer Loss { float loss[]; };
 layout(binding = 6) writeonly buffer DPOut { float dp[]; };
@@ -44,7 +46,7 @@ shared float partial[L][W];  // per subgroup (WORKGROUP_SUM)
 vec4 load_v(int i) { return VEC4 ? texelFetch(v4, p.v_off + i) : vec4(v[p.v_off + i]); }
 vec4 load_t(int i) { return VEC4 ? texelFetch(t4, p.t_off + i) : vec4(t[p.t_off + i]); }
 void store_dv(int i, vec4 x) {
-  if (VEC4) dv4[p.dv_off + i] = x;
+  if (VEC4) STORE_VEC4(dv8, dv4, p.dv_off + i, x);
   else dv[p.dv_off + i] = x.x;
 }
 

@@ -2,8 +2,11 @@
 // backward-weight (with bias) for every stride / padding / dilation the model uses and odd
 // ones, both GEMM variants, batch 1, batches past a tile and batches the texel variant
 // interleaves.
+#include <array>
+
 #include "engine/error.hpp"
 #include "kernels/conv.hpp"
+#include "kernels/loss.hpp"
 #include "kernels/reference.hpp"
 #include "support.hpp"
 
@@ -144,4 +147,42 @@ TEST_CASE("A weight gradient larger than a storage binding is computed in slices
   // Texel only: the tiled variant binds the weight itself, 256 MiB, as storage (GPUs, which
   // take that variant, allow such bindings; lavapipe refuses them).
   check_conv(spec, {1, 2048, 2, 2, 2}, 512, true, GemmVariant::Texel);
+}
+
+// On a device with shaderInt64 the kernels take their STORE64 builds (shaders/store64.glsl):
+// their vec4 stores go out as 64-bit words. The plain builds, which a device without it runs,
+// must store the same bits: a weight pass (the texel GEMM's dense vec4 stores, with its
+// products along x skipped) and the fused loss's dV, on both.
+TEST_CASE("Kernels' builds without 64-bit stores give the same bits as with them", "[kernels][conv]") {
+  Context& wide = test::context();
+  ContextOptions o;
+  o.int64 = false;
+  Context plain(o);
+  REQUIRE(!plain.profile().int64);
+  if (!wide.profile().int64) {
+    WARN("this device has no shaderInt64: both contexts run the plain builds");
+  }
+  const Shape input{1, 8, 2, 2, 2};
+  auto x = test::random_values(size_t(shape_numel(input)), 21);
+  const int64_t B = 2, K = 3, N = 64;
+  auto V = test::random_values(size_t(B * K * N), 22, 0.05f, 0.95f), P = test::random_values(size_t(B * K), 23, 0.1f, 0.6f);
+  auto T = test::random_values(size_t(B * N), 24, 0, 1);
+  auto run = [&](Context& ctx) {
+    Conv conv(ctx, ConvSpec::conv_transpose3d(4, 2, 1), input, 6, GemmVariant::Texel);
+    auto gy = test::random_values(size_t(shape_numel(conv.output_shape())), 25);
+    Tensor X = Tensor::from(ctx, input, x), GY = Tensor::from(ctx, conv.output_shape(), gy);
+    Tensor GW = Tensor::empty(ctx, conv.weight_shape()), GB = Tensor::empty(ctx, {6});
+    kernels::WeightedBce loss(ctx, B, K, N);
+    Tensor v = Tensor::from(ctx, {B, K, N}, V), p = Tensor::from(ctx, {B, K}, P), t = Tensor::from(ctx, {B, N}, T);
+    Tensor L = Tensor::empty(ctx, {1}), dV = Tensor::empty(ctx, {B, K, N}), dp = Tensor::empty(ctx, {B, K});
+    Recorder rec(ctx);
+    conv.backward_weight(rec, X, GY, GW, GB);
+    loss.forward_backward(rec, v, p, t, L, dV, dp);
+    rec.run();
+    return std::array<std::vector<float>, 3>{GW.download(), dV.download(), L.download()};
+  };
+  const auto a = run(wide), b = run(plain);
+  CHECK(a[0] == b[0]);
+  CHECK(a[1] == b[1]);
+  CHECK(a[2] == b[2]);
 }

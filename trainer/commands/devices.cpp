@@ -25,6 +25,7 @@ static nlohmann::json to_json(const DeviceProfile& p, bool selected) {
           {"timestamp_period_ns", p.timestamp_period},
           {"fp16", p.fp16},
           {"int8", p.int8},
+          {"int64", p.int64},
           {"cooperative_matrix", p.cooperative_matrix},
           {"push_descriptors", p.push_descriptors},
           {"uma", p.uma},
@@ -56,8 +57,8 @@ void add_devices(CLI::App& app, Common& common) {
                   api_version_string(p.api_version).c_str(), p.subgroup_size, p.subgroup_arithmetic ? " (arithmetic)" : " (no arithmetic)",
                   double(p.max_storage_buffer_range) / (1 << 20),
                   static_cast<unsigned long long>(p.max_texel_buffer_elements), p.max_shared_memory / 1024);
-      std::printf("    fp16 %s, int8 %s, cooperative matrix %s, push descriptors %s, %s memory %.1f GiB, timestamps %s\n",
-                  p.fp16 ? "yes" : "no", p.int8 ? "yes" : "no", p.cooperative_matrix ? "yes" : "no",
+      std::printf("    fp16 %s, int8 %s, int64 %s, cooperative matrix %s, push descriptors %s, %s memory %.1f GiB, timestamps %s\n",
+                  p.fp16 ? "yes" : "no", p.int8 ? "yes" : "no", p.int64 ? "yes" : "no", p.cooperative_matrix ? "yes" : "no",
                   p.push_descriptors ? "yes" : "no", p.uma ? "unified" : "device-local",
                   double(p.device_local_bytes) / (1ull << 30), p.timestamps ? "yes" : "no");
     }
