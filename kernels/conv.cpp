@@ -350,13 +350,14 @@ void Conv::Impl::plan() {
     for (size_t t = 0; t < used.size(); ++t)
       if (used[t]) wgt.k_texels.push_back(int32_t(t));
     // Along x the products that land inside are known when the pipeline is made where each K
-    // texel is the first four points of a row (one texel a row holds every output) and each
+    // texel is the first four points of a row (not interleaved, rows are whole texels; one
+    // texel a row holds every output) and each
     // column group's four taps run along x (kx divides 4): the rest multiply the input's zero
     // padding or a zero of gy's dense layout and are not computed (gemm_maps.glsl's reaches()).
     // The paper decoder's first layer computes 6 of 16 then: with 64-bit stores (store64.glsl)
     // 102-113 -> 86-87 ms; with 32-bit stores, which were half its time, no faster
     // (bench/RESULTS.md).
-    if (!interleave && X.g[2] % 4 == 0 && G.out[2] <= 4 && 4 % G.k[2] == 0 && taps % 4 == 0 && G.d[2] == 1)
+    if (!interleave && G.out[2] <= 4 && 4 % G.k[2] == 0 && taps % 4 == 0 && G.d[2] == 1)
       wgt.reach = {0, 0, reach_masks()[2]};
   }
   // Split K over workgroups when the output alone would leave the device idle; slices of 64
@@ -439,7 +440,8 @@ void Conv::Impl::plan_forward_reach(const Layout& X) {
   const Geometry& G = g;
   const int64_t taps = prod(G.k);
   const TexelBlock t = block(fwd);  // A is the weight as stored (taps % 4 == 0 makes lda == K)
-  if (!texel() || X.interleave || !t.lanes_k || taps % 4 || t.columns() < fwd.N || G.out[2] > 4 || X.g[2] % 4) return;
+  // (Not interleaved, the texel layout's rows are whole texels: regrid()'s shifted copies.)
+  if (!texel() || X.interleave || !t.lanes_k || taps % 4 || t.columns() < fwd.N || G.out[2] > 4) return;
   for (int a = 0; a < 3; ++a)
     if (G.d[a] != 1) return;
   std::vector<int32_t> rows;  // one texel a row of the output box, samples outer

@@ -36,14 +36,16 @@ layout(constant_id = 11) const bool K_LIST = false;
 int step_begin() { return K_LIST ? int(gl_WorkGroupID.z) * p.k_chunk : k_begin() / 4; }
 int step_end() { return K_LIST ? min(tab[p.N], step_begin() + p.k_chunk) : (k_end() + 3) / 4; }
 int step_texel(int j) { return K_LIST ? tab[p.N + 1 + j] : j; }
-// REACH_Z, _Y, _X (gemm_texel with LANES_K; conv.cpp's plan_scatter, plan_forward_reach): a
-// product whose tap from its output point lands outside the input multiplies the input's zero
-// padding (a forward) or is never read (a scatter's, by col2im.comp). Where a block holds every
-// column and the taps of its rows (a scatter: rows (channel, tap), whole runs of the taps) or of
-// its steps (a forward, with TAP_STEPS) are known when the pipeline is made, such products are
-// not computed. Per axis: bits 0-3 the kernel size k, 4-7 the output grid's size g, bit
-// 8 + k' g + o set when tap k' from point o lands inside; 0: all computed. A scatter's columns
-// are (sample, point); a forward's (COMPACT) four per row of the output box, those past g unstored.
+// REACH_Z, _Y, _X (gemm_texel; conv.cpp's plan_scatter, plan_forward_reach, plan): a product
+// whose tap from its output point lands outside the input multiplies the input's zero padding
+// (a forward, a weight pass) or is never read (a scatter's, by col2im.comp). Where the taps and
+// points of a block's products are known when the pipeline is made, such products are not
+// computed: with LANES_K, a block holding every column and the taps of its rows (a scatter:
+// rows (channel, tap), whole runs of the taps) or of its steps (a forward, with TAP_STEPS); in
+// a weight pass (K_LIST), along x only (REACH_X alone), the columns' taps and the steps' points.
+// Per axis: bits 0-3 the kernel size k, 4-7 the output grid's size g, bit 8 + k' g + o set when
+// tap k' from point o lands inside; 0: all computed. A scatter's columns are (sample, point); a
+// forward's (COMPACT) four per row of the output box, those past g unstored.
 layout(constant_id = 15) const uint REACH_Z = 0;
 layout(constant_id = 16) const uint REACH_Y = 0;
 layout(constant_id = 17) const uint REACH_X = 0;

@@ -133,7 +133,7 @@ void main() {
     [[unroll]] for (int c = 0; c < 4; ++c)[[unroll]] for (int i = 0; i < TM; ++i)[[unroll]] for (int g = 0; g < TG; ++g) {
       if (!REACH) {
         acc[i][g] = fma(vec4(a[i][c]), b[c][g], acc[i][g]);
-      } else {  // the products that land inside, only (gemm_maps.glsl): taps along M or K
+      } else {  // the products that land inside, only (gemm_maps.glsl): taps along M, K or N
         [[unroll]] for (int q = 0; q < 4; ++q)
           if (reaches(r, c, i, 4 * g + q)) acc[i][g][q] = fma(a[i][c], b[c][g][q], acc[i][g][q]);
       }
