@@ -36,15 +36,19 @@ void bce_passes(Recorder& rec, bool weighted, int64_t B, int64_t K, int64_t N, f
   const int32_t w = v4 ? 4 : 1;
   if (v4) gv.offset = tv.offset, gt.offset = tt.offset;  // the VEC4 path reads the texel views
   const int64_t chunks = bce_chunks(N, v4);
+  // Two vec4s a lane at each step (weighted_bce.comp's R) where a lane stores dV for several
+  // views and N and dV's offset allow: the pairs of stores pay there; plain BCE's passes, which
+  // store one vec4 a step or none, were slower with them (bench/RESULTS.md, 2026-12-21).
+  const int64_t r = v4 && want_dv && K > 1 && N / 4 % 2 == 0 && gd.offset / 4 % 2 == 0 ? 2 : 1;
   BcePush push{int32_t(B), int32_t(N / w), int32_t(kChunk), int32_t(chunks), eps, float(1.0 / double(B * N)),
                int32_t(gv.offset / w), int32_t(gp.offset), int32_t(gt.offset / w), int32_t(gd.offset / w), int32_t(gpart.offset), int32_t(gl.offset), int32_t(gdp.offset)};
   const std::string name = std::string(weighted ? "weighted_bce_k" + std::to_string(K) : "bce") + (want_dv ? "_dv" : "") +
-                           (want_dp ? "_dp" : "") + (v4 ? "_vec4" : "");
+                           (want_dp ? "_dp" : "") + (v4 ? "_vec4" : "") + "_r" + std::to_string(r);
   std::vector<BindingKind> kinds(7, BindingKind::Storage);
   kinds.insert(kinds.end(), 2, BindingKind::Texel);
   const std::vector<Arg> args{gv.arg, gp.arg, gt.arg, gd.arg, gpart.arg, gl.arg, gdp.arg, tv.arg, tt.arg};
   auto spec = [&](uint32_t mode) {
-    return std::vector<uint32_t>{kLocal, mode, weighted ? 1u : 0u, uint32_t(K), want_dv ? 1u : 0u, want_dp ? 1u : 0u, v4 ? 1u : 0u};
+    return std::vector<uint32_t>{kLocal, mode, weighted ? 1u : 0u, uint32_t(K), want_dv ? 1u : 0u, want_dp ? 1u : 0u, v4 ? 1u : 0u, uint32_t(r)};
   };
   rec.dispatch(pipeline(ctx, "weighted_bce", name + "_chunks", kinds, spec(0), sizeof push), args, &push, sizeof push,
                uint32_t(chunks), uint32_t(B));

@@ -23,12 +23,18 @@ layout(constant_id = 5) const bool DP = false;
 // vec4s (V's and t's in their texel views). The scalar path loads one voxel into all four
 // components and counts only the first.
 layout(constant_id = 6) const bool VEC4 = false;
+// R (VEC4): 1 or 2 consecutive vec4s a lane at each step; with 2 its dV stores go out in pairs
+// (store64.glsl's STORE_VEC4_PAIR). N, the chunk and dV's offset are then even (the host checks).
+// The pairs are a loop over h, not a loop over j in steps of 2: that one stayed a loop, and its
+// indexing took dr[] out of registers (slower than R = 1).
+layout(constant_id = 7) const int R = 1;
 layout(binding = 0) readonly buffer V { float v[]; };
 layout(binding = 1) readonly buffer P { float pr[]; };
 layout(binding = 2) readonly buffer T { float t[]; };
 layout(binding = 3) writeonly buffer DVOut { float dv[]; };
 layout(binding = 3) writeonly buffer DVOut4 { vec4 dv4[]; };
 WORDS_VIEW(3, DVOut8, dv8)
+WIDE_WORDS_VIEW(3, DVOut16, dv16)
 layout(binding = 4) buffer Part { float part[]; };  // B x chunks x (1 + K): loss, dp[0..K)
 layout(binding = 5) writeonly buffer Loss { float loss[]; };
 layout(binding = 6) writeonly buffer DPOut { float dp[]; };
@@ -45,11 +51,6 @@ shared float partial[L][W];  // per subgroup (WORKGROUP_SUM)
 
 vec4 load_v(int i) { return VEC4 ? texelFetch(v4, p.v_off + i) : vec4(v[p.v_off + i]); }
 vec4 load_t(int i) { return VEC4 ? texelFetch(t4, p.t_off + i) : vec4(t[p.t_off + i]); }
-void store_dv(int i, vec4 x) {
-  if (VEC4) STORE_VEC4(dv8, dv4, p.dv_off + i, x);
-  else dv[p.dv_off + i] = x.x;
-}
-
 void chunk_sums() {
   const int g = int(gl_WorkGroupID.x), b = int(gl_WorkGroupID.y), lane = int(gl_LocalInvocationID.x);
   // (Set by a branch: a select between vectors on a specialization constant became a constant
@@ -61,22 +62,28 @@ void chunk_sums() {
   float acc[W];
   [[unroll]] for (int j = 0; j < W; ++j) acc[j] = 0.0;
   const int end = min((g + 1) * p.chunk, p.N);
-  for (int n = g * p.chunk + lane; n < end; n += L) {
-    vec4 vk[K];
-    vec4 r = vec4(0);
-    [[unroll]] for (int k = 0; k < K; ++k) {
-      vk[k] = load_v((b * K + k) * p.N + n);
-      r = fma(vec4(pk[k]), vk[k], r);
+  for (int n = g * p.chunk + R * lane; n < end; n += R * L) {
+    vec4 vk[K * R];
+    vec4 r[R], dr[R];
+    [[unroll]] for (int j = 0; j < R; ++j) r[j] = vec4(0);
+    [[unroll]] for (int k = 0; k < K; ++k)[[unroll]] for (int j = 0; j < R; ++j) {
+      vk[k * R + j] = load_v((b * K + k) * p.N + n + j);
+      r[j] = fma(vec4(pk[k]), vk[k * R + j], r[j]);
     }
-    const vec4 rc = clamp(r, p.eps, 1.0 - p.eps), tv = load_t(b * p.N + n);
-    const vec4 term = -(tv * max(log(rc), -100.0) + (1.0 - tv) * max(log(1.0 - rc), -100.0));
-    acc[0] += dot(term, counted);
+    [[unroll]] for (int j = 0; j < R; ++j) {
+      const vec4 rc = clamp(r[j], p.eps, 1.0 - p.eps), tv = load_t(b * p.N + n + j);
+      const vec4 term = -(tv * max(log(rc), -100.0) + (1.0 - tv) * max(log(1.0 - rc), -100.0));
+      acc[0] += dot(term, counted);
+      const bvec4 inside = bvec4(uvec4(greaterThanEqual(r[j], vec4(p.eps))) & uvec4(lessThanEqual(r[j], vec4(1.0 - p.eps))));
+      dr[j] = mix(vec4(0), (rc - tv) / (rc * (1.0 - rc)) * p.inv_count, inside);
+    }
     if (DV || DP) {
-      const bvec4 inside = bvec4(uvec4(greaterThanEqual(r, vec4(p.eps))) & uvec4(lessThanEqual(r, vec4(1.0 - p.eps))));
-      const vec4 dr = mix(vec4(0), (rc - tv) / (rc * (1.0 - rc)) * p.inv_count, inside);
       [[unroll]] for (int k = 0; k < K; ++k) {
-        if (DV) store_dv((b * K + k) * p.N + n, pk[k] * dr);
-        if (DP) acc[1 + k] += dot(vk[k] * dr, counted);
+        const int i = p.dv_off + (b * K + k) * p.N + n;
+        if (DV && !VEC4) dv[i] = pk[k] * dr[0].x;
+        if (DV && VEC4 && R == 1) STORE_VEC4(dv8, dv4, i, pk[k] * dr[0]);
+        if (DV && VEC4 && R > 1) [[unroll]] for (int h = 0; h < R / 2; ++h) STORE_VEC4_PAIR(dv16, dv4, i + 2 * h, pk[k] * dr[2 * h], pk[k] * dr[2 * h + 1]);
+        if (DP) [[unroll]] for (int j = 0; j < R; ++j) acc[1 + k] += dot(vk[k * R + j] * dr[j], counted);
       }
     }
   }

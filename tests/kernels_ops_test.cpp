@@ -185,7 +185,8 @@ TEST_CASE("Softmax over any axis matches the reference and is stable", "[kernels
 
 TEST_CASE("The fused weighted BCE, plain BCE and IoU counts match the reference", "[kernels][ops]") {
   Context& ctx = test::context();
-  for (auto [B, K, N] : std::vector<std::array<int64_t, 3>>{{1, 1, 5}, {2, 3, 50}, {3, 11, 32768}}) {
+  // N = 5 and 50: scalar; 12: a vec4 a lane; 32768: two for the weighted loss's dV (weighted_bce.comp's R).
+  for (auto [B, K, N] : std::vector<std::array<int64_t, 3>>{{1, 1, 5}, {2, 3, 50}, {2, 3, 12}, {3, 11, 32768}}) {
     auto V = test::random_values(size_t(B * K * N), 11, 0.001f, 0.999f), logits = test::random_values(size_t(B * K), 12);
     std::vector<float> p(size_t(B * K)), t(size_t(B * N));
     for (int64_t b = 0; b < B; ++b) {
