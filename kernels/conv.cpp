@@ -680,8 +680,12 @@ void Conv::Impl::core(Recorder& rec, const std::string& stem, const Pass& pass, 
     const TexelBlock t = block(pass);
     // Dense C in whole vec4s (gemm_texel.glsl's C_VEC4): the weight passes, a scatter's columns.
     const uint32_t c_vec4 = !grid && push.N % 4 == 0 && push.c_off % 4 == 0 ? 1 : 0;
+    // And in pairs of vec4s where N and the offset are whole pairs (C_PAIRS), which reorders a
+    // block's column groups: harmless to reaches(), which without LANES_K (the weight pass's x
+    // taps) looks only at a column's place in its group.
+    const uint32_t c_pairs = c_vec4 && !t.lanes_k && t.tg % 2 == 0 && push.N % 8 == 0 && push.c_off % 8 == 0 ? 1 : 0;
     spec = {t.wx, t.wy, ta, tb, t.tm, t.tg, 0, grid, bias, il, phased, kl, t.lanes_k ? 1u : 0u, c_vec4, compact(pass) ? 1u : 0u,
-            pass.reach[0], pass.reach[1], pass.reach[2], pass.tap_steps};
+            pass.reach[0], pass.reach[1], pass.reach[2], pass.tap_steps, c_pairs};
     rows = t.rows(), cols = t.columns();
   } else {
     spec = {kTiledLocal, kTiledLocal, ta, tb, kTiledBlock, kTiledBlock, kTiledK, grid, bias, il, phased}, rows = cols = kTiledBlock;

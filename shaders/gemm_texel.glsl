@@ -18,6 +18,7 @@ layout(binding = 1) uniform samplerBuffer B;
 layout(binding = 2) buffer Cbuf { float C[]; };
 layout(binding = 2) buffer Cbuf4 { vec4 C4[]; };
 WORDS_VIEW(2, Cbuf8, C8)
+WIDE_WORDS_VIEW(2, Cbuf16, C16)
 #include "gemm_maps.glsl"
 
 // The register block: TM rows x 4 TG columns of C per invocation. Larger than the register
@@ -38,16 +39,29 @@ layout(constant_id = 12) const bool LANES_K = false;
 // stores go lane by lane on llvmpipe, and a weight pass over few positions (K = 8) was its
 // 256 MiB of scalar stores.
 layout(constant_id = 13) const bool C_VEC4 = false;
+// C_PAIRS (with C_VEC4, without LANES_K, TG even): an invocation's groups 2h and 2h + 1 are
+// neighbours, their vec4s stored as one pair (store64.glsl's STORE_VEC4_PAIR); N and c_off are
+// multiples of 8 (the host checks). The paper decoder's weight pass: a median 94.7 -> 85.6 ms
+// (bench/RESULTS.md, 2026-12-21).
+layout(constant_id = 19) const bool C_PAIRS = false;
 
-// store_c() for the four columns from col (C_VEC4).
-void store_c4(int col, int m, vec4 v) {
-  const int idx = (col + m * row_stride()) / 4;
+// What store_c() stores, for the four columns of C's vec4 idx (C_VEC4).
+vec4 c_value4(int idx, int m, vec4 v) {
   const vec4 prior = p.beta == 0.0 ? vec4(0) : p.beta * C4[idx];
   vec4 r = fma(vec4(p.alpha), v, prior);
 #ifdef IMPLICIT
   if (HAS_BIAS) r += bias[p.bias_off + m];
 #endif
-  STORE_VEC4(C8, C4, idx, r);
+  return r;
+}
+// store_c() for the four columns from col (C_VEC4), or with C_PAIRS the eight.
+void store_c4(int col, int m, vec4 v) {
+  const int idx = (col + m * row_stride()) / 4;
+  STORE_VEC4(C8, C4, idx, c_value4(idx, m, v));
+}
+void store_c8(int col, int m, vec4 v, vec4 w) {
+  const int idx = (col + m * row_stride()) / 4;
+  STORE_VEC4_PAIR(C16, C4, idx, c_value4(idx, m, v), c_value4(idx + 1, m, w));
 }
 
 // The texel index of A texel t of step s (k = 4 s); a macro, as arrays passed to functions
@@ -72,7 +86,8 @@ void main() {
   [[unroll]] for (int i = 0; i < TM; ++i) arow[i] = min(m0 + i, p.M - 1) * lda4;
   [[unroll]] for (int j = 0; j < TM / 4; ++j) acol[j] = min(m0 / 4 + j, (p.M - 1) / 4);
   int ncol[TG];  // first column of each group
-  [[unroll]] for (int g = 0; g < TG; ++g) ncol[g] = n0 + g * lanes_n * 4 + lane_n * 4;
+  [[unroll]] for (int g = 0; g < TG; ++g)
+    ncol[g] = n0 + (C_PAIRS ? (g / 2) * lanes_n * 8 + lane_n * 8 + (g % 2) * 4 : g * lanes_n * 4 + lane_n * 4);
   int bcol[TG];     // !TRANS_B: texel column of the group
   int brow[TG][4];  // TRANS_B: texel of (n, 0) for each column of the group
   [[unroll]] for (int g = 0; g < TG; ++g) {
@@ -149,13 +164,16 @@ void main() {
     const int n = ncol[g] + q;
     col[g][q] = n < p.N ? column_offset(n) : -1;
   }
-  // Row i's stores from SUMS[i][g]: a vec4 per group (C_VEC4), else an element per column.
+  // Row i's stores from SUMS[i][g]: a vec4 per group (C_VEC4) or pair of groups (C_PAIRS), else
+  // an element per column.
 #define STORE_ROW(i, SUMS)                                                           \
   {                                                                                  \
     const int m = m0 + (i);                                                          \
     if (m >= p.M) break;                                                             \
     [[unroll]] for (int g = 0; g < TG; ++g) {                                        \
-      if (C_VEC4) {                                                                  \
+      if (C_PAIRS) {                                                                 \
+        if (g % 2 == 0 && col[g][0] >= 0) store_c8(col[g][0], m, SUMS[i][g], SUMS[i][g + 1]); \
+      } else if (C_VEC4) {                                                           \
         if (col[g][0] >= 0) store_c4(col[g][0], m, SUMS[i][g]);                      \
       } else {                                                                       \
         [[unroll]] for (int q = 0; q < 4; ++q)                                       \
