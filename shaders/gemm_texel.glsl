@@ -41,7 +41,7 @@ layout(constant_id = 12) const bool LANES_K = false;
 layout(constant_id = 13) const bool C_VEC4 = false;
 // C_PAIRS (with C_VEC4, without LANES_K, TG even): an invocation's groups 2h and 2h + 1 are
 // neighbours, their vec4s stored as one pair (store64.glsl's STORE_VEC4_PAIR); N and c_off are
-// multiples of 8 (the host checks). The paper decoder's weight pass: a median 94.7 -> 85.6 ms
+// multiples of 8 (the host checks). The paper decoder's weight pass: a median 97.0 -> 84.8 ms
 // (bench/RESULTS.md, 2026-12-21).
 layout(constant_id = 19) const bool C_PAIRS = false;
 
