@@ -351,9 +351,9 @@ void Conv::Impl::plan() {
       if (used[t]) wgt.k_texels.push_back(int32_t(t));
     // Along x the products that land inside are known when the pipeline is made where each K
     // texel is the first four points of a row (not interleaved, rows are whole texels; one
-    // texel a row holds every output) and each
-    // column group's four taps run along x (kx divides 4): the rest multiply the input's zero
-    // padding or a zero of gy's dense layout and are not computed (gemm_maps.glsl's reaches()).
+    // texel a row holds every output) and each column group's four taps run along x (kx
+    // divides 4): the rest multiply the input's zero padding or a zero of gy's dense layout and
+    // are not computed (gemm_maps.glsl's reaches()).
     // The paper decoder's first layer computes 6 of 16 then: with 64-bit stores (store64.glsl)
     // 102-113 -> 86-87 ms; with 32-bit stores, which were half its time, no faster
     // (bench/RESULTS.md).
