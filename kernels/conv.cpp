@@ -185,6 +185,9 @@ struct Conv::Impl {
   Layout scatter_layout;
   Pass scatter;
   Tensor scratch_cols;
+  // The weight and data passes on small grids by conv_small.comp (plan_small()): its axes'
+  // constants, 0 where the passes take the GEMM core.
+  std::array<uint32_t, 3> small_axes{};
 
   bool texel() const { return variant == GemmVariant::Texel; }
   bool compact(const Pass& pass) const { return texel() && pass.grid; }  // compact_columns() planned it
@@ -192,6 +195,17 @@ struct Conv::Impl {
     return texel_block(pass.M, pass.N, pass.K, pass.a_source == Pass::ASource::WeightTransposed, ctx.profile().subgroup_size);
   }
   void plan();
+  void plan_small();
+  // conv_small.comp's operands: R (x or w) and gy as texels, C (gw or gx), the bias (bound to C
+  // when there is none) and its push constants.
+  struct SmallArgs {
+    AlignedArg r, gy, c, bias_arg;
+    bool reads_c = false, bias = false;
+    std::array<int32_t, 9> push{};
+  };
+  void small_pass(Recorder& rec, uint32_t mode, const SmallArgs& a) const;
+  bool small_weight(Recorder& rec, const Tensor& x, const Tensor& gy, const Tensor& gw, bool accumulate) const;
+  bool small_data(Recorder& rec, const Tensor& gy, const Tensor& w, const Tensor& bias, const Tensor& gx) const;
   void compact_columns(Pass& pass, const Layout& l, const Axes& lo, const Axes& box) const;
   void finish(Pass& pass, Layout& b_layout);
   void merge_phases(std::vector<Pass>& phases, Layout& b_layout);
@@ -371,6 +385,7 @@ void Conv::Impl::plan() {
   wgt.k_chunk = ((k_len + wgt.split - 1) / wgt.split + unit - 1) / unit * unit;
   wgt.split = (k_len + wgt.k_chunk - 1) / wgt.k_chunk;
   finish(wgt, X);
+  plan_small();
 
   scratch_x = Tensor::empty(ctx, {X.floats()});
   scratch_gy = Tensor::empty(ctx, {std::max({Y.floats(), D.floats(), use_scatter ? scatter_layout.floats() : 0})});
@@ -685,7 +700,7 @@ void Conv::Impl::core(Recorder& rec, const std::string& stem, const Pass& pass, 
     // taps) looks only at a column's place in its group.
     const uint32_t c_pairs = c_vec4 && !t.lanes_k && t.tg % 2 == 0 && push.N % 8 == 0 && push.c_off % 8 == 0 ? 1 : 0;
     spec = {t.wx, t.wy, ta, tb, t.tm, t.tg, 0, grid, bias, il, phased, kl, t.lanes_k ? 1u : 0u, c_vec4, compact(pass) ? 1u : 0u,
-            pass.reach[0], pass.reach[1], pass.reach[2], pass.tap_steps, c_pairs};
+            pass.reach[0], pass.reach[1], pass.reach[2], pass.tap_steps, c_pairs, push.beta != 0.0f ? 1u : 0u};
     rows = t.rows(), cols = t.columns();
   } else {
     spec = {kTiledLocal, kTiledLocal, ta, tb, kTiledBlock, kTiledBlock, kTiledK, grid, bias, il, phased}, rows = cols = kTiledBlock;
@@ -707,6 +722,7 @@ void Conv::Impl::eq_forward(Recorder& rec, const Tensor& x, const Tensor& w, con
 }
 
 void Conv::Impl::eq_backward(Recorder& rec, const Tensor& gy, const Tensor& w, const Tensor& bias, const Tensor& gx) const {
+  if (small_data(rec, gy, w, bias, gx)) return;
   if (bwd_zero_first) {
     if (bias.defined()) fail(spec.describe(), "a bias with phases no tap reaches is not supported");
     fill(rec, gx, 0.0f);
@@ -721,7 +737,74 @@ void Conv::Impl::eq_backward(Recorder& rec, const Tensor& gy, const Tensor& w, c
   for (const Pass& pass : bwd) run(rec, pass, w, scratch_gy, gx, bias, 0.0f);
 }
 
+// Weight and data passes by conv_small.comp where the grids are small enough for what an
+// invocation reads of a channel and what it sums to sit in registers and every (output point,
+// tap) pair to be unrolled: the texel variant, kernel, stride, padding and dilation below 16,
+// taps and an input channel's points multiples of 8 and at most 64, a sample's output points
+// a multiple of 4 and at most 16, and at most 1,024 pairs. The decoders' first transposed
+// convolutions from 2^3 (seen from their output, 4^3 to 2^3: 64 taps x 8 points) take it.
+void Conv::Impl::plan_small() {
+  const Geometry& G = g;
+  const int64_t taps = prod(G.k), points = prod(G.out), inputs = prod(G.in);
+  if (!texel() || taps % 8 != 0 || inputs % 8 != 0 || inputs > 64 || points % 4 != 0 || points > 16 || points * taps > 1024) return;
+  for (int a = 0; a < 3; ++a)
+    if (G.k[a] > 15 || G.s[a] > 15 || G.p[a] > 15 || G.d[a] > 15) return;
+  for (int a = 0; a < 3; ++a)
+    small_axes[size_t(a)] = uint32_t(G.k[a] | G.s[a] << 4 | G.p[a] << 8 | G.d[a] << 12 | G.out[a] << 16 | G.in[a] << 24);
+}
+
+// conv_small.comp's WEIGHT rows an invocation, and invocations a workgroup along them.
+constexpr uint32_t kSmallRows = 16, kSmallWy = 4;
+
+void Conv::Impl::small_pass(Recorder& rec, uint32_t mode, const SmallArgs& a) const {
+  const std::vector<BindingKind> kinds{BindingKind::Texel, BindingKind::Texel, BindingKind::Storage, BindingKind::Storage};
+  const uint32_t lanes = ctx.profile().subgroup_size, wy = mode == 0 ? kSmallWy : 1;
+  const std::vector<uint32_t> spec{lanes, wy, small_axes[0], small_axes[1], small_axes[2], mode, kSmallRows,
+                                   g.batch == 1 ? 1u : 0u, a.reads_c ? 1u : 0u, a.bias ? 1u : 0u};
+  auto& pl = pipeline(ctx, "conv_small", mode == 0 ? "conv_small_weight" : "conv_small_data", kinds, spec, sizeof a.push);
+  const Arg args[] = {a.r.arg, a.gy.arg, a.c.arg, a.bias_arg.arg};
+  const int64_t rows = mode == 0 ? (a.push[0] + int64_t(kSmallRows * wy) - 1) / int64_t(kSmallRows * wy) : g.batch;
+  rec.dispatch(pl, args, a.push.data(), sizeof a.push, uint32_t((g.cin + lanes - 1) / lanes), uint32_t(rows));
+}
+
+bool Conv::Impl::small_weight(Recorder& rec, const Tensor& x, const Tensor& gy, const Tensor& gw, bool accumulate) const {
+  if (small_axes[0] == 0) return false;
+  SmallArgs a{texel_arg(x), texel_arg(gy)};
+  if (!vec4_fits(0, {a.r, a.gy})) return false;
+  // In slices of rows where gw is larger than a storage binding (the paper decoder's first
+  // layer: 256 MiB against lavapipe's 128).
+  const int64_t row = g.cin * prod(g.k);
+  const int64_t max_rows = std::max<int64_t>(1, int64_t(ctx.profile().max_storage_buffer_range / uint64_t(4 * row)));
+  std::vector<AlignedArg> slices;
+  for (int64_t r0 = 0; r0 < g.cout; r0 += max_rows) {
+    slices.push_back(aligned_arg(gw.reshape({gw.numel()}).slice(r0 * row, std::min(g.cout, r0 + max_rows) * row), Access::ReadWrite));
+    if (slices.back().offset % 8 != 0) return false;
+  }
+  a.reads_c = accumulate;
+  for (size_t i = 0; i < slices.size(); ++i) {
+    const int64_t r0 = int64_t(i) * max_rows;
+    a.c = a.bias_arg = slices[i];
+    a.push = {int32_t(std::min(max_rows, g.cout - r0)), int32_t(g.cin), int32_t(g.batch), int32_t(g.cout), int32_t(r0),
+              int32_t(a.r.offset), int32_t(a.gy.offset), int32_t(a.c.offset), 0};
+    small_pass(rec, 0, a);
+  }
+  return true;
+}
+
+bool Conv::Impl::small_data(Recorder& rec, const Tensor& gy, const Tensor& w, const Tensor& bias, const Tensor& gx) const {
+  if (small_axes[0] == 0) return false;
+  SmallArgs a{texel_arg(w), texel_arg(gy), aligned_arg(gx, Access::Write)};
+  if (!vec4_fits(0, {a.r, a.gy}) || a.c.offset % 8 != 0) return false;
+  a.bias = bias.defined();
+  a.bias_arg = a.bias ? aligned_arg(bias, Access::Read) : a.c;
+  a.push = {int32_t(g.cout), int32_t(g.cin), int32_t(g.batch), int32_t(g.cout), 0,
+            int32_t(a.r.offset), int32_t(a.gy.offset), int32_t(a.c.offset), int32_t(a.bias ? a.bias_arg.offset : 0)};
+  small_pass(rec, 1, a);
+  return true;
+}
+
 void Conv::Impl::eq_weight(Recorder& rec, const Tensor& x, const Tensor& gy, const Tensor& gw, bool accumulate, bool unchanged) const {
+  if (small_weight(rec, x, gy, gw, accumulate)) return;
   const BufferRange r = x.range();
   if (!(unchanged && r.buffer == x_layout_of.buffer && r.offset == x_layout_of.offset && r.size == x_layout_of.size)) lay_out_x(rec, x);
   Tensor dense = scratch_gy.slice(0, gy_dense_layout.floats());

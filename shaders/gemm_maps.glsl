@@ -120,11 +120,16 @@ int row_stride() {
   return p.ldc;
 }
 
+// READS_C false: the host passes beta = 0, so the stores never read C. A read under a test of
+// beta at run time still costs its lane-by-lane loop on llvmpipe, which runs both sides of a
+// branch masked: 10-13% of the paper decoder's weight pass (bench/RESULTS.md, 2026-12-21).
+// The id follows the variants' and the maps' own; true keeps the test (the plain GEMMs).
+layout(constant_id = 20) const bool READS_C = true;
 // C[m][n] = alpha * v + beta * C[m][n] (+ bias[m]) for the column at offset col >= 0 and row
 // m < M. Needs C declared.
 void store_c(int col, int m, float v) {
   const int idx = col + m * row_stride();
-  const float prior = p.beta == 0.0 ? 0.0 : p.beta * C[idx];
+  const float prior = READS_C && p.beta != 0.0 ? p.beta * C[idx] : 0.0;
   float r = fma(p.alpha, v, prior);
 #ifdef IMPLICIT
   if (HAS_BIAS) r += bias[p.bias_off + m];

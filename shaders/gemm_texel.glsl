@@ -47,7 +47,7 @@ layout(constant_id = 19) const bool C_PAIRS = false;
 
 // What store_c() stores, for the four columns of C's vec4 idx (C_VEC4).
 vec4 c_value4(int idx, int m, vec4 v) {
-  const vec4 prior = p.beta == 0.0 ? vec4(0) : p.beta * C4[idx];
+  const vec4 prior = READS_C && p.beta != 0.0 ? p.beta * C4[idx] : vec4(0);
   vec4 r = fma(vec4(p.alpha), v, prior);
 #ifdef IMPLICIT
   if (HAS_BIAS) r += bias[p.bias_off + m];

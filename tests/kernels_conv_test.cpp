@@ -137,6 +137,39 @@ TEST_CASE("Convolutions refuse bad shapes before recording", "[kernels][conv]") 
   CHECK(rec.dispatches() == 0);
 }
 
+// The model adds each weight gradient to what its buffer holds (accumulate): the texel GEMM's
+// weight pass then reads C (gemm_maps.glsl's READS_C), and so does conv_weight_small.comp, the
+// pass on small grids (batch 1, batches, lanes and rows past the channels, a convolution and
+// transposed ones).
+TEST_CASE("Weight passes add to the gradient that is there", "[kernels][conv]") {
+  Context& ctx = test::context();
+  const Case cases[] = {
+      {ConvSpec::conv_transpose3d(4, 2, 1), {1, 16, 2, 2, 2}, 8, true},  // conv_weight_small, one sample
+      {ConvSpec::conv_transpose3d(4, 2, 1), {3, 70, 2, 2, 2}, 5, false},  // conv_weight_small, batch 3
+      {ConvSpec::conv3d(4, 2, 1), {2, 3, 4, 4, 4}, 16, true},             // conv_weight_small
+      {ConvSpec::conv_transpose3d(4, 2, 1), {1, 5, 3, 3, 3}, 6, true},    // the GEMM core
+      {ConvSpec::conv2d(3, 1, 1), {2, 3, 9, 7}, 5, true},                 // the GEMM core
+  };
+  for (const Case& c : cases) {
+    Conv conv(ctx, c.spec, c.input, c.cout, GemmVariant::Texel);
+    const Shape &ys = conv.output_shape(), &ws = conv.weight_shape();
+    auto x = test::random_values(size_t(shape_numel(c.input)), 31), gy = test::random_values(size_t(shape_numel(ys)), 32);
+    auto w0 = test::random_values(size_t(shape_numel(ws)), 33), b0 = test::random_values(size_t(ys[1]), 34);
+    Tensor X = Tensor::from(ctx, c.input, x), GY = Tensor::from(ctx, ys, gy);
+    Tensor GW = Tensor::from(ctx, ws, w0), GB = Tensor::from(ctx, {ys[1]}, b0);
+    Recorder rec(ctx);
+    conv.backward_weight(rec, X, GY, GW, c.bias ? GB : Tensor(), /*accumulate=*/true);
+    rec.run();
+    std::vector<float> gw(w0.size()), gb(b0.size());
+    ref::conv_backward_weight(conv, x, gy, gw, gb);
+    for (size_t i = 0; i < gw.size(); ++i) gw[i] += w0[i];
+    for (size_t i = 0; i < gb.size(); ++i) gb[i] += b0[i];
+    INFO(c.spec.describe() << " on " << shape_string(c.input) << " -> " << c.cout);
+    CHECK(test::max_scaled_error(GW.download(), gw) < 5e-5);
+    if (c.bias) CHECK(test::max_scaled_error(GB.download(), gb) < 5e-5);
+  }
+}
+
 // The paper decoder's first layer at batch 1: its weight gradient, 2048 x 512 x 64 floats
 // (256 MiB), is over lavapipe's 128 MiB storage binding, so the weight pass runs on slices of
 // its rows; its forward and backward-data take lanes along K (N = 8 columns).
@@ -151,8 +184,9 @@ TEST_CASE("A weight gradient larger than a storage binding is computed in slices
 
 // On a device with shaderInt64 the kernels take their STORE64 builds (shaders/store64.glsl):
 // their vec4 stores go out as 64-bit words. The plain builds, which a device without it runs,
-// must store the same bits: a weight pass (the texel GEMM's dense vec4 stores, with its
-// products along x skipped) and the fused loss's dV, on both.
+// must store the same bits: two weight passes (the texel GEMM's dense vec4 stores, with its
+// products along x skipped, from 3^3; conv_weight_small.comp's pairs, from 2^3) and the fused
+// loss's dV, on both.
 TEST_CASE("Kernels' builds without 64-bit stores give the same bits as with them", "[kernels][conv]") {
   Context& wide = test::context();
   ContextOptions o;
@@ -162,27 +196,32 @@ TEST_CASE("Kernels' builds without 64-bit stores give the same bits as with them
   if (!wide.profile().int64) {
     WARN("this device has no shaderInt64: both contexts run the plain builds");
   }
-  const Shape input{1, 8, 2, 2, 2};
-  auto x = test::random_values(size_t(shape_numel(input)), 21);
+  const Shape inputs[] = {{1, 8, 3, 3, 3}, {1, 8, 2, 2, 2}};
+  std::vector<float> xs[2];
+  for (int i = 0; i < 2; ++i) xs[i] = test::random_values(size_t(shape_numel(inputs[i])), 21 + 10 * i);
   const int64_t B = 2, K = 3, N = 64;
   auto V = test::random_values(size_t(B * K * N), 22, 0.05f, 0.95f), P = test::random_values(size_t(B * K), 23, 0.1f, 0.6f);
   auto T = test::random_values(size_t(B * N), 24, 0, 1);
   auto run = [&](Context& ctx) {
-    Conv conv(ctx, ConvSpec::conv_transpose3d(4, 2, 1), input, 6, GemmVariant::Texel);
-    auto gy = test::random_values(size_t(shape_numel(conv.output_shape())), 25);
-    Tensor X = Tensor::from(ctx, input, x), GY = Tensor::from(ctx, conv.output_shape(), gy);
-    Tensor GW = Tensor::empty(ctx, conv.weight_shape()), GB = Tensor::empty(ctx, {6});
+    Recorder rec(ctx);
+    std::vector<Conv> convs;  // alive until the recording has run
+    convs.reserve(2);
+    std::vector<Tensor> keep, gws;
+    for (int i = 0; i < 2; ++i) {
+      Conv& conv = convs.emplace_back(ctx, ConvSpec::conv_transpose3d(4, 2, 1), inputs[i], 6, GemmVariant::Texel);
+      auto gy = test::random_values(size_t(shape_numel(conv.output_shape())), 25 + i);
+      Tensor X = Tensor::from(ctx, inputs[i], xs[i]), GY = Tensor::from(ctx, conv.output_shape(), gy);
+      Tensor GW = Tensor::empty(ctx, conv.weight_shape()), GB = Tensor::empty(ctx, {6});
+      conv.backward_weight(rec, X, GY, GW, GB);
+      keep.insert(keep.end(), {X, GY, GB}), gws.push_back(GW);
+    }
     kernels::WeightedBce loss(ctx, B, K, N);
     Tensor v = Tensor::from(ctx, {B, K, N}, V), p = Tensor::from(ctx, {B, K}, P), t = Tensor::from(ctx, {B, N}, T);
     Tensor L = Tensor::empty(ctx, {1}), dV = Tensor::empty(ctx, {B, K, N}), dp = Tensor::empty(ctx, {B, K});
-    Recorder rec(ctx);
-    conv.backward_weight(rec, X, GY, GW, GB);
     loss.forward_backward(rec, v, p, t, L, dV, dp);
     rec.run();
-    return std::array<std::vector<float>, 3>{GW.download(), dV.download(), L.download()};
+    return std::array<std::vector<float>, 4>{gws[0].download(), gws[1].download(), dV.download(), L.download()};
   };
   const auto a = run(wide), b = run(plain);
-  CHECK(a[0] == b[0]);
-  CHECK(a[1] == b[1]);
-  CHECK(a[2] == b[2]);
+  for (size_t i = 0; i < a.size(); ++i) CHECK(a[i] == b[i]);
 }
