@@ -746,7 +746,9 @@ void Conv::Impl::eq_backward(Recorder& rec, const Tensor& gy, const Tensor& w, c
 void Conv::Impl::plan_small() {
   const Geometry& G = g;
   const int64_t taps = prod(G.k), points = prod(G.out), inputs = prod(G.in);
-  if (!texel() || taps % 8 != 0 || inputs % 8 != 0 || inputs > 64 || points % 4 != 0 || points > 16 || points * taps > 1024) return;
+  if (!texel() || taps % 8 != 0 || taps > 64 || inputs % 8 != 0 || inputs > 64 || points % 4 != 0 || points > 16 ||
+      points * taps > 1024)
+    return;
   for (int a = 0; a < 3; ++a)
     if (G.k[a] > 15 || G.s[a] > 15 || G.p[a] > 15 || G.d[a] > 15) return;
   for (int a = 0; a < 3; ++a)
