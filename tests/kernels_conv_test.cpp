@@ -138,15 +138,15 @@ TEST_CASE("Convolutions refuse bad shapes before recording", "[kernels][conv]") 
 }
 
 // The model adds each weight gradient to what its buffer holds (accumulate): the texel GEMM's
-// weight pass then reads C (gemm_maps.glsl's READS_C), and so does conv_weight_small.comp, the
+// weight pass then reads C (gemm_maps.glsl's READS_C), and so does conv_small.comp's, the
 // pass on small grids (batch 1, batches, lanes and rows past the channels, a convolution and
 // transposed ones).
 TEST_CASE("Weight passes add to the gradient that is there", "[kernels][conv]") {
   Context& ctx = test::context();
   const Case cases[] = {
-      {ConvSpec::conv_transpose3d(4, 2, 1), {1, 16, 2, 2, 2}, 8, true},  // conv_weight_small, one sample
-      {ConvSpec::conv_transpose3d(4, 2, 1), {3, 70, 2, 2, 2}, 5, false},  // conv_weight_small, batch 3
-      {ConvSpec::conv3d(4, 2, 1), {2, 3, 4, 4, 4}, 16, true},             // conv_weight_small
+      {ConvSpec::conv_transpose3d(4, 2, 1), {1, 16, 2, 2, 2}, 8, true},  // conv_small.comp, one sample
+      {ConvSpec::conv_transpose3d(4, 2, 1), {3, 70, 2, 2, 2}, 5, false},  // conv_small.comp, batch 3
+      {ConvSpec::conv3d(4, 2, 1), {2, 3, 4, 4, 4}, 16, true},             // conv_small.comp
       {ConvSpec::conv_transpose3d(4, 2, 1), {1, 5, 3, 3, 3}, 6, true},    // the GEMM core
       {ConvSpec::conv2d(3, 1, 1), {2, 3, 9, 7}, 5, true},                 // the GEMM core
   };
@@ -171,8 +171,9 @@ TEST_CASE("Weight passes add to the gradient that is there", "[kernels][conv]") 
 }
 
 // The paper decoder's first layer at batch 1: its weight gradient, 2048 x 512 x 64 floats
-// (256 MiB), is over lavapipe's 128 MiB storage binding, so the weight pass runs on slices of
-// its rows; its forward and backward-data take lanes along K (N = 8 columns).
+// (256 MiB), is over lavapipe's 128 MiB storage binding, so the weight pass (conv_small.comp's
+// WEIGHT) runs on slices of its rows; its forward is conv_small.comp's DATA, its backward-data
+// takes lanes along K (N = 8 columns).
 TEST_CASE("A weight gradient larger than a storage binding is computed in slices", "[kernels][conv]") {
   const ConvSpec spec = ConvSpec::conv_transpose3d(4, 2, 1);
   Conv conv(test::context(), spec, {1, 2048, 2, 2, 2}, 512);
@@ -185,7 +186,7 @@ TEST_CASE("A weight gradient larger than a storage binding is computed in slices
 // On a device with shaderInt64 the kernels take their STORE64 builds (shaders/store64.glsl):
 // their vec4 stores go out as 64-bit words. The plain builds, which a device without it runs,
 // must store the same bits: two weight passes (the texel GEMM's dense vec4 stores, with its
-// products along x skipped, from 3^3; conv_weight_small.comp's pairs, from 2^3) and the fused
+// products along x skipped, from 3^3; conv_small.comp's pairs, from 2^3) and the fused
 // loss's dV, on both.
 TEST_CASE("Kernels' builds without 64-bit stores give the same bits as with them", "[kernels][conv]") {
   Context& wide = test::context();
