@@ -196,6 +196,11 @@ struct Conv::Impl {
   }
   void plan();
   void plan_small();
+  // A weight gradient larger than a storage binding (the paper decoder's first layer: 2048 x
+  // 512 x 64 floats, 256 MiB against lavapipe's 128) is computed in slices of its rows, each
+  // bound on its own: the rows a slice, and rows r0 .. r0 + rows of gw.
+  int64_t gw_slice_rows() const;
+  Tensor gw_slice(const Tensor& gw, int64_t r0, int64_t rows) const;
   // conv_small.comp's operands: R (x or w) and gy as texels, C (gw or gx), the bias (bound to C
   // when there is none) and its push constants.
   struct SmallArgs {
@@ -769,17 +774,21 @@ void Conv::Impl::small_pass(Recorder& rec, uint32_t mode, const SmallArgs& a) co
   rec.dispatch(pl, args, a.push.data(), sizeof a.push, uint32_t((g.cin + lanes - 1) / lanes), uint32_t(rows));
 }
 
+int64_t Conv::Impl::gw_slice_rows() const {
+  return std::max<int64_t>(1, int64_t(ctx.profile().max_storage_buffer_range / uint64_t(4 * wgt.N)));
+}
+Tensor Conv::Impl::gw_slice(const Tensor& gw, int64_t r0, int64_t rows) const {
+  return gw.reshape({gw.numel()}).slice(r0 * wgt.N, (r0 + rows) * wgt.N);
+}
+
 bool Conv::Impl::small_weight(Recorder& rec, const Tensor& x, const Tensor& gy, const Tensor& gw, bool accumulate) const {
   if (small_axes[0] == 0) return false;
   SmallArgs a{texel_arg(x), texel_arg(gy)};
   if (!vec4_fits(0, {a.r, a.gy})) return false;
-  // In slices of rows where gw is larger than a storage binding (the paper decoder's first
-  // layer: 256 MiB against lavapipe's 128).
-  const int64_t row = g.cin * prod(g.k);
-  const int64_t max_rows = std::max<int64_t>(1, int64_t(ctx.profile().max_storage_buffer_range / uint64_t(4 * row)));
+  const int64_t max_rows = gw_slice_rows();
   std::vector<AlignedArg> slices;
   for (int64_t r0 = 0; r0 < g.cout; r0 += max_rows) {
-    slices.push_back(aligned_arg(gw.reshape({gw.numel()}).slice(r0 * row, std::min(g.cout, r0 + max_rows) * row), Access::ReadWrite));
+    slices.push_back(aligned_arg(gw_slice(gw, r0, std::min(max_rows, g.cout - r0)), Access::ReadWrite));
     if (slices.back().offset % 8 != 0) return false;
   }
   a.reads_c = accumulate;
@@ -818,13 +827,12 @@ void Conv::Impl::eq_weight(Recorder& rec, const Tensor& x, const Tensor& gy, con
   AlignedArg ga = aligned_arg(dense, Access::Read, ab), gb = aligned_arg(scratch_x, Access::Read, ab);
   const bool split = wgt.split > 1;
   AlignedArg gt = aligned_arg(wgt.b_start_t, Access::Read);
-  // A gradient larger than a storage binding (the paper decoder's first layer: 2048 x 512 x 64
-  // floats, 256 MiB against lavapipe's 128) is computed in slices of its rows (of gy's rows in
-  // A), each bound on its own. (Split K writes partial sums, not gw: it is not sliced.)
-  const int64_t max_rows = split ? wgt.M : std::max<int64_t>(1, int64_t(ctx.profile().max_storage_buffer_range / uint64_t(4 * wgt.N)));
+  // In slices of gw's rows (of gy's rows in A) where it is larger than a binding. (Split K
+  // writes partial sums, not gw: it is not sliced.)
+  const int64_t max_rows = split ? wgt.M : gw_slice_rows();
   for (int64_t r0 = 0; r0 < wgt.M; r0 += max_rows) {
     const int64_t rows = std::min(max_rows, wgt.M - r0);
-    Tensor dst = split ? scratch_partial : gw.reshape({gw.numel()}).slice(r0 * wgt.N, (r0 + rows) * wgt.N);
+    Tensor dst = split ? scratch_partial : gw_slice(gw, r0, rows);
     AlignedArg gc = aligned_arg(dst, split ? Access::Write : Access::ReadWrite);
     ConvPush p = wgt.push;
     p.M = int32_t(rows);

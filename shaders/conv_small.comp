@@ -69,7 +69,8 @@ void main() {
   vec4 rd[READ / 4], g[POINTS / 4], sum[SUM / 4];
   if (MODE == 1) {  // DATA: sample b = y, every row m
     const int b = int(gl_GlobalInvocationID.y);
-    [[unroll]] for (int j = 0; j < SUM / 4; ++j) sum[j] = vec4(HAS_BIAS ? bias[p.bias_off + c] : 0.0);
+    const float start = HAS_BIAS ? bias[p.bias_off + c] : 0.0;  // one load (a lane-by-lane loop on llvmpipe)
+    [[unroll]] for (int j = 0; j < SUM / 4; ++j) sum[j] = vec4(start);
     [[dont_unroll]] for (int m = 0; m < p.M; ++m) {
       [[unroll]] for (int i = 0; i < POINTS / 4; ++i) g[i] = texelFetch(GY, p.gy_off / 4 + (b * p.gy_rows + m) * (POINTS / 4) + i);
       [[unroll]] for (int i = 0; i < READ / 4; ++i) rd[i] = texelFetch(R, p.r_off / 4 + (m * p.C + c) * (READ / 4) + i);
