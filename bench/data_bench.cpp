@@ -38,6 +38,7 @@ void data_benchmarks(Suite& s) {
     r.extra["views_per_s"] = views_done / ms * 1e3;
     r.reference = Reference{"cpu reference rasteriser (1 thread)", ref_ms};
     r.extra["reference_views_per_s"] = views_done / ref_ms * 1e3;
+    r.target = Target{"views_per_s", 200};  // issue 4's floor on lavapipe
     s.add(std::move(r));
   }
   if (s.wanted("voxelize", "forward")) {

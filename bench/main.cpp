@@ -32,6 +32,7 @@ int main(int argc, char** argv) {
     nvs::bench::kernel_benchmarks(suite);
     nvs::bench::data_benchmarks(suite);
     nvs::bench::train_benchmarks(suite);
+    suite.print_targets();
     if (!json_path.empty()) {
       std::ofstream out(json_path);
       out << suite.json().dump(2) << "\n";

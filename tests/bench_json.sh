@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # nvs-bench writes the documented JSON (a quick subset: the smallest GEMM and the latencies),
-# and --shape selects kernel benchmarks by their shape text.
+# --shape selects kernel benchmarks by their shape text, and on lavapipe a targeted result
+# (relu's 3 GB/s) says whether its figure met the target.
 set -u
 bench=$1
 out=$(mktemp) one=$(mktemp) none=$(mktemp)
@@ -18,8 +19,16 @@ for r in d["results"]:
     for k in ("name", "pass", "shape", "median_ms", "runs"):
         assert k in r, (k, r)
     assert r["median_ms"] > 0
-one, none = json.load(open(sys.argv[2]))["results"], json.load(open(sys.argv[3]))["results"]
+d_one = json.load(open(sys.argv[2]))
+one, none = d_one["results"], json.load(open(sys.argv[3]))["results"]
 assert [(r["name"], r["pass"], r["shape"]) for r in one] == [("relu", "forward", "small 22x64x32x32")], one
 assert none == [], none
+if "llvmpipe" in d["device"]:
+    assert all("target" not in r for r in d["results"]) and d["targets"] == {"rows": 0, "met": 0}, d
+    t = one[0]["target"]
+    assert t["unit"] == "gbps" and t["min"] == 3 and t["met"] == (one[0]["gbps"] >= 3), one
+    assert d_one["targets"] == {"rows": 1, "met": int(t["met"])}, d_one
+else:
+    assert "targets" not in d and all("target" not in r for r in one), one
 print("bench JSON ok:", len(d["results"]), "results")
 PY
