@@ -2,12 +2,13 @@
 // the same camera (the grid rendered as cubes through the same renderer): the renderer, the
 // voxelizer and the procedural shapes agree on where the object is, in every view of the sphere.
 //
-// At 32^3 a cell is 4 pixels of a 128 px view, and cubes project wider than the smooth surface
-// they approximate (a voxelized sphere of radius 0.4 reaches IoU 0.94, no more); a thin part (a
-// rifle seen end-on, a lamp's arm) is one or two cells wide and its silhouette can be off by half
-// a cell on each side. So at 32^3 the check is the mean over views (above 0.9) and every view
+// At 32^3 a cell is about 2 pixels of a 128 px view (the unit cube spans 62 px at distance 1.8,
+// 60 degrees), and cubes project wider than the smooth surface they approximate (a voxelized
+// sphere of radius 0.4 reaches IoU 0.94, no more); a thin part (a rifle seen end-on, a lamp's
+// arm) is one or two cells wide and its silhouette can be off by half a cell on each side. The
+// pixels are not what costs: rendered at 512 px the 32^3 figures are the same (bench/RESULTS.md). So at 32^3 the check is the mean over views (above 0.9) and every view
 // above 0.6 -- a grid mirrored, transposed or shifted against the mesh is far below that (the
-// mirrored grid is checked) -- and at 128^3, where a cell is about a pixel, IoU above 0.9 in 95%
+// mirrored grid is checked) -- and at 128^3, where a cell is half a pixel, IoU above 0.9 in 95%
 // of the views. (Both go through the same camera: data_render_test.cpp checks the camera itself.)
 // The figures are printed per category too: airplanes' wings and rifles' barrels, a cell or two
 // thick, are where the 32^3 staircase costs most (at 32^3 hardly a view of either clears 0.9; a
@@ -92,7 +93,7 @@ TEST_CASE("each view's silhouette matches the projection of the object's voxel g
   CHECK(at32.mean > 0.9);
   CHECK(at32.worst > 0.6);
   CHECK(at32.mirrored_mean < at32.mean - 0.1);  // the check tells a wrong grid from a right one
-  // With cells about one pixel wide the staircase no longer matters: nearly every view agrees.
+  // With cells half a pixel wide the staircase no longer matters: nearly every view agrees.
   SilhouetteStats at128 = silhouettes(gpu, 128, false);
   CHECK(at128.above >= 0.95);
   CHECK(at128.worst > 0.8);
