@@ -112,15 +112,18 @@ struct ConvPush {  // shaders/gemm_push.glsl with IMPLICIT
 // `s` phases per axis, on a grid `g`; channel-major with the batch inside. For the texel
 // variant, either interleaved (four samples side by side at each grid point: every tap starts
 // on a whole texel) or in four shifted copies (a tap starts anywhere); see interleaves().
+// Channels-last instead (plan_point_columns()): each grid point's cs channels side by side
+// (zero past `channels`), samples outer, no phases.
 struct Layout {
   Axes s{1, 1, 1}, g{1, 1, 1}, pad{0, 0, 0}, extent{1, 1, 1};
   int64_t channels = 0, batch = 0, cs = 0, len = 0;
-  bool shift4 = false, interleave = false;
+  bool shift4 = false, interleave = false, channels_last = false;
   int64_t g3() const { return prod(g); }
   int64_t slots() const { return interleave ? round4(batch) : batch; }  // samples, padding included
   int64_t floats() const { return shift4 ? 4 * len : len; }
   // Element offset of phase `ph` and grid offset t (per axis) in channel c.
   int64_t offset(int64_t c, const Axes& ph, const Axes& t) const {
+    if (channels_last) return ((t[0] * g[1] + t[1]) * g[2] + t[2]) * cs + c;  // sample 0
     const int64_t phase = (ph[0] * s[1] + ph[1]) * s[2] + ph[2];
     return c * cs + phase * slots() * g3() + (interleave ? 4 : 1) * ((t[0] * g[1] + t[1]) * g[2] + t[2]);
   }
@@ -151,6 +154,9 @@ struct Pass {
   // steps (gemm_maps.glsl's K_LIST); the others are the grid's zero padding in A.
   std::vector<int32_t> k_texels;
   bool k_list = false;
+  // plan_point_columns()'s forward: a column a start of its own in B's layout, the K steps
+  // listed (K_LIST) at offsets from it, A read step by step (gemm_maps.glsl's A_DENSE).
+  bool point_columns = false;
   int64_t split = 1, k_chunk = 0;  // k_chunk: elements of K a split-K slice, or entries of k_texels
   int64_t phases = 1;  // > 1: the stride phases of a backward-data pass in one dispatch (merge_phases())
   std::array<uint32_t, 3> reach{};  // the products that land inside, per axis (gemm_maps.glsl's REACH_*)
@@ -188,9 +194,13 @@ struct Conv::Impl {
   // The weight and data passes on small grids by conv_small.comp (plan_small()): its axes'
   // constants, 0 where the passes take the GEMM core.
   std::array<uint32_t, 3> small_axes{};
+  // The forward's layout of x where plan_point_columns() lays it out channels-last (scratch_x
+  // keeps the weight pass's).
+  Layout xc_layout;
+  Tensor scratch_xc;
 
   bool texel() const { return variant == GemmVariant::Texel; }
-  bool compact(const Pass& pass) const { return texel() && pass.grid; }  // compact_columns() planned it
+  bool compact(const Pass& pass) const { return texel() && pass.grid && !pass.point_columns; }  // compact_columns() planned it
   TexelBlock block(const Pass& pass) const {
     return texel_block(pass.M, pass.N, pass.K, pass.a_source == Pass::ASource::WeightTransposed, ctx.profile().subgroup_size);
   }
@@ -216,6 +226,7 @@ struct Conv::Impl {
   void merge_phases(std::vector<Pass>& phases, Layout& b_layout);
   bool plan_scatter(int64_t gathered);
   void plan_forward_reach(const Layout& X);
+  bool plan_point_columns();
   std::array<uint32_t, 3> reach_masks() const;
   void col2im(Recorder& rec, const Tensor& gx, const Tensor& bias) const;
   void to_read_units(std::vector<int32_t>& starts, const Layout& b_layout) const;
@@ -280,7 +291,7 @@ void Conv::Impl::plan() {
   wgt.b_start = fwd.b_start;  // the weight pass reads x at the same offsets (below)
   if (compact(fwd)) compact_columns(fwd, X, {0, 0, 0}, G.out);  // output o is grid point o
   plan_forward_reach(X);
-  finish(fwd, X);
+  if (!plan_point_columns()) finish(fwd, X);
 
   // Backward-data: x[i] gets w[k] gy[o] where i + p = s o + d k. Per phase r of i + p the
   // taps with (d k) % s == r contribute gy[j - t_k], j = (i + p) / s, t_k = (d k - r) / s:
@@ -393,6 +404,7 @@ void Conv::Impl::plan() {
   plan_small();
 
   scratch_x = Tensor::empty(ctx, {X.floats()});
+  if (xc_layout.channels_last) scratch_xc = Tensor::empty(ctx, {xc_layout.floats()});
   scratch_gy = Tensor::empty(ctx, {std::max({Y.floats(), D.floats(), use_scatter ? scatter_layout.floats() : 0})});
   int64_t wfloats = fwd.M * fwd.lda;
   for (const Pass& p : bwd) wfloats = std::max(wfloats, p.phases * p.M * p.lda);
@@ -471,6 +483,74 @@ void Conv::Impl::plan_forward_reach(const Layout& X) {
   if (rows != fwd.groups) return;
   fwd.reach = reach_masks();
   if (fwd.reach[2]) fwd.tap_steps = uint32_t(taps / 4);
+}
+
+// The forward with a column for each output point and every tap at one offset from the
+// column's start in B's layout (the K loop's list of texels: K_LIST with A_DENSE). The shifted
+// layout's columns come four consecutive points of a row a texel, so a row whose length is not
+// a multiple of 4 computes its last texel whole: the paper's conv3d at batch 1 (rows of 9
+// outputs) computed 972 columns for 729, and a 1x1 grid four columns a sample. Here a step
+// reads, for each column, four elements of K that lie side by side:
+// - four taps along x (a kernel 4 wide at stride and dilation 1 along x): from the shifted
+//   layout itself, the steps (channel, z tap, y tap) starting on whole texels, A the weight as
+//   stored;
+// - otherwise four channels at one tap: x laid out channels-last (regrid.comp's
+//   CHANNELS_LAST, the channels padded to a multiple of 4), the steps (tap, channels), the
+//   weights gathered into that order.
+// Taken by the texel variant, not interleaved and where no products are skipped (REACH),
+// when the products it computes are at most 8/9 of the shifted layout's.
+bool Conv::Impl::plan_point_columns() {
+  const Geometry& G = g;
+  if (!texel() || x_layout.interleave || fwd.reach[2] != 0) return false;
+  const int64_t taps = prod(G.k), cp = round4(G.cin), points = prod(G.out);
+  const bool x_taps = G.k[2] == 4 && G.s[2] == 1 && G.d[2] == 1;
+  const int64_t k_work = x_taps ? fwd.K : taps * cp;
+  if (double(G.batch * points) * double(k_work) * 9 > double(fwd.N) * double(round4(fwd.K)) * 8) return false;
+  Layout& L = x_taps ? x_layout : xc_layout;
+  if (!x_taps) {
+    L.channels_last = true, L.channels = G.cin, L.batch = G.batch, L.pad = G.p, L.extent = G.in, L.cs = cp;
+    for (int a = 0; a < 3; ++a) L.g[a] = G.in[a] + 2 * G.p[a];
+    L.len = G.batch * L.g3() * cp;
+  }
+  Pass P;
+  P.M = G.cout, P.K = k_work, P.N = G.batch * points, P.lda = k_work;
+  P.trans_b = true, P.k_list = true, P.point_columns = true;
+  auto tap_axes = [&](int64_t t) { return Axes{t / (G.k[1] * G.k[2]), t / G.k[2] % G.k[1], t % G.k[2]}; };
+  // The starts: column (b, o) reads x[b] from grid point o on (the channels-last grid is not
+  // split into stride phases: s o there).
+  for (int64_t b = 0; b < G.batch; ++b)
+    for (int64_t z = 0; z < G.out[0]; ++z)
+      for (int64_t y = 0; y < G.out[1]; ++y)
+        for (int64_t x = 0; x < G.out[2]; ++x)
+          P.b_start.push_back(int32_t(x_taps ? b * L.g3() + L.offset(0, {}, {z, y, x})
+                                             : b * L.g3() * cp + L.offset(0, {}, {G.s[0] * z, G.s[1] * y, G.s[2] * x})));
+  if (x_taps) {
+    P.a_source = Pass::ASource::Weight;
+    for (int64_t c = 0; c < G.cin; ++c)
+      for (int64_t t = 0; t < taps; t += 4) {  // x taps 0 .. 3 of the stride-phase split layout
+        const Axes ka = tap_axes(t);
+        const Axes ph{G.d[0] * ka[0] % G.s[0], G.d[1] * ka[1] % G.s[1], 0}, off{G.d[0] * ka[0] / G.s[0], G.d[1] * ka[1] / G.s[1], 0};
+        P.k_texels.push_back(int32_t(L.offset(c, ph, off) / 4));  // rows of whole texels
+      }
+  } else {
+    P.a_index.assign(size_t(P.M * P.lda), -1);
+    for (int64_t m = 0; m < P.M; ++m)
+      for (int64_t t = 0; t < taps; ++t)
+        for (int64_t c = 0; c < G.cin; ++c) P.a_index[size_t(m * P.lda + t * cp + c)] = int32_t((m * G.cin + c) * taps + t);
+    for (int64_t t = 0; t < taps; ++t) {
+      const Axes ka = tap_axes(t);
+      const int64_t at = L.offset(0, {}, {G.d[0] * ka[0], G.d[1] * ka[1], G.d[2] * ka[2]}) / 4;
+      for (int64_t q = 0; q < cp / 4; ++q) P.k_texels.push_back(int32_t(at + q));
+    }
+  }
+  P.push = fwd.push;  // the grid map of the outputs, its columns now every output point
+  P.push.g3 = int32_t(points), P.push.g2 = int32_t(G.out[1] * G.out[2]), P.push.g1 = int32_t(G.out[2]);
+  finish(P, L);
+  // The core zeroes the elements of a step past K (a partial last step); here k = 4 x B's
+  // texel, and no step is partial.
+  P.push.K = int32_t(L.floats());
+  fwd = std::move(P);
+  return true;
 }
 
 // gemm_maps.glsl's REACH_Z, _Y, _X: bit 8 + k g + o of axis a set when tap k from output point o
@@ -613,6 +693,23 @@ void Conv::Impl::finish(Pass& pass, Layout& b_layout) {
 
 void Conv::Impl::regrid(Recorder& rec, const Layout& l, const Tensor& src, const Tensor& dst) const {
   AlignedArg s = aligned_arg(src, Access::Read), d = aligned_arg(dst, Access::Write);
+  constexpr uint32_t kLocal = 256;
+  if (l.channels_last) {  // a texel of four channels per invocation
+    AlignedArg st = texel_arg(src, BindingKind::TexelScalar);
+    if (d.offset % 4) fail(spec.describe(), "a channels-last layout must start on a vec4");
+    RegridPush p{};
+    p.len = int32_t(l.len), p.cs = int32_t(l.cs), p.channels = int32_t(l.channels), p.batch = p.samples = int32_t(l.batch);
+    for (int a = 0; a < 3; ++a) p.s[a] = 1, p.g[a] = int32_t(l.g[a]), p.pad[a] = int32_t(l.pad[a]), p.extent[a] = int32_t(l.extent[a]);
+    p.quads = int32_t(l.len / 4);
+    p.div_cs = fast_divisor(uint32_t(l.cs / 4)), p.div_gx = fast_divisor(uint32_t(l.g[2]));
+    p.div_gy = fast_divisor(uint32_t(l.g[1])), p.div_gz = fast_divisor(uint32_t(l.g[0]));
+    p.src_off = int32_t(s.offset), p.dst_off = int32_t(d.offset), p.src_texel_off = int32_t(st.offset);
+    auto grid = grid_1d(ctx, uint64_t(p.quads), kLocal);
+    rec.dispatch(pipeline(ctx, "regrid", std::string("regrid_channels_last") + (st.whole ? "" : "_storage"),
+                          {BindingKind::Storage, BindingKind::Storage, BindingKind::TexelScalar}, {kLocal, 0, 0, st.whole ? 1u : 0u, 0, 1}, sizeof p),
+                 {s.arg, d.arg, st.arg}, p, grid.x, grid.y);
+    return;
+  }
   // At stride 1 along x, interleaved or with rows of whole texels, four grid points of a row
   // per invocation, the source read as RGBA32F texels (regrid.comp's QUADS); otherwise one
   // point or element, R32F.
@@ -637,7 +734,6 @@ void Conv::Impl::regrid(Recorder& rec, const Layout& l, const Tensor& src, const
   p.div_cs = fast_divisor(uint32_t(cs)), p.div_gx = fast_divisor(uint32_t(gx));
   p.div_gy = fast_divisor(uint32_t(l.g[1])), p.div_gz = fast_divisor(uint32_t(l.g[0])), p.div_batch = fast_divisor(uint32_t(p.batch));
   p.src_off = int32_t(s.offset), p.dst_off = int32_t(d.offset), p.src_texel_off = int32_t(st.offset);
-  constexpr uint32_t kLocal = 256;
   auto grid = grid_1d(ctx, uint64_t(quads ? p.quads : l.interleave ? l.len / 4 : l.len + (l.shift4 ? 3 : 0)), kLocal);
   const std::string name = std::string(l.shift4 ? "regrid_shift4" : l.interleave ? "regrid_interleave" : "regrid") +
                            (quads ? "_quads" : st.whole ? "" : "_storage");
@@ -705,7 +801,8 @@ void Conv::Impl::core(Recorder& rec, const std::string& stem, const Pass& pass, 
     // taps) looks only at a column's place in its group.
     const uint32_t c_pairs = c_vec4 && !t.lanes_k && t.tg % 2 == 0 && push.N % 8 == 0 && push.c_off % 8 == 0 ? 1 : 0;
     spec = {t.wx, t.wy, ta, tb, t.tm, t.tg, 0, grid, bias, il, phased, kl, t.lanes_k ? 1u : 0u, c_vec4, compact(pass) ? 1u : 0u,
-            pass.reach[0], pass.reach[1], pass.reach[2], pass.tap_steps, c_pairs, push.beta != 0.0f ? 1u : 0u};
+            pass.reach[0], pass.reach[1], pass.reach[2], pass.tap_steps, c_pairs, push.beta != 0.0f ? 1u : 0u,
+            pass.point_columns ? 1u : 0u};
     rows = t.rows(), cols = t.columns();
   } else {
     spec = {kTiledLocal, kTiledLocal, ta, tb, kTiledBlock, kTiledBlock, kTiledK, grid, bias, il, phased}, rows = cols = kTiledBlock;
@@ -722,6 +819,12 @@ void Conv::Impl::lay_out_x(Recorder& rec, const Tensor& x) const {
 }
 
 void Conv::Impl::eq_forward(Recorder& rec, const Tensor& x, const Tensor& w, const Tensor& bias, const Tensor& y) const {
+  if (xc_layout.channels_last) {
+    regrid(rec, xc_layout, x, scratch_xc);
+    x_layout_of = {};  // scratch_x does not hold x's layout: the weight pass lays it out itself
+    run(rec, fwd, w, scratch_xc, y, bias, 0.0f);
+    return;
+  }
   lay_out_x(rec, x);
   run(rec, fwd, w, scratch_x, y, bias, 0.0f);
 }
@@ -901,7 +1004,7 @@ const Shape& Conv::weight_shape() const { return impl_->w_shape; }
 uint64_t Conv::largest_binding_bytes() const {
   const Impl& m = *impl_;
   uint64_t most = std::max({uint64_t(shape_numel(m.in_shape)), uint64_t(shape_numel(m.out_shape)), uint64_t(shape_numel(m.w_shape))}) * 4;
-  for (const Tensor* t : {&m.scratch_x, &m.scratch_gy, &m.scratch_w, &m.scratch_partial, &m.scratch_cols})
+  for (const Tensor* t : {&m.scratch_x, &m.scratch_xc, &m.scratch_gy, &m.scratch_w, &m.scratch_partial, &m.scratch_cols})
     if (t->defined()) most = std::max(most, t->bytes());
   return most;
 }

@@ -6,6 +6,10 @@
 // laid out once, zero-padded and split by stride phase (regrid.comp), so that each tap reads
 // at a constant offset from its output's grid index; no im2col matrix is built. A stride s
 // backward (and a transposed forward) runs as s^dims stride-1 correlations, one per phase.
+// On CPU devices, a forward whose rows of outputs would leave texels part-empty (rows of 9, a
+// grid of 1x1 at a small batch) gives each output point a column of its own, its K steps four
+// x taps of the layout above (a kernel 4 wide) or four channels at one tap of a channels-last
+// copy of the input.
 // On CPU devices, grids small enough to unroll (the decoders' first layers from 2^3) take
 // conv_small.comp for the weight pass and the backward-data instead: there K is the 8 output
 // points, and the GEMM's blocks spent their time on padding, spills and stores.

@@ -29,13 +29,18 @@ int b_texel_column(int t) { return COMPACT ? max(group_texel(t), 0) : t; }
 int a_offset() { return p.a_off + (PHASED ? int(gl_WorkGroupID.z) * p.M * p.lda : 0); }
 int k_begin() { return PHASED ? 0 : int(gl_WorkGroupID.z) * p.k_chunk; }
 int k_end() { return min(p.K, k_begin() + p.k_chunk); }
-// K_LIST (gemm_texel, with TRANS_B: a convolution's weight pass): the K loop's steps of one
-// texel (4 elements of K) run over a list in the table after the N column starts, its length
-// first, k_chunk entries per slice of gl_WorkGroupID.z; the texels left out are zero in A.
+// K_LIST (gemm_texel, with TRANS_B: a convolution's weight pass, and with A_DENSE below a
+// forward by output points): the K loop's steps of one texel (4 elements of K) run over a list in
+// the table after the N column starts, its length first, k_chunk entries per slice of
+// gl_WorkGroupID.z; the texels left out are zero in A.
 layout(constant_id = 11) const bool K_LIST = false;
 int step_begin() { return K_LIST ? int(gl_WorkGroupID.z) * p.k_chunk : k_begin() / 4; }
 int step_end() { return K_LIST ? min(tab[p.N], step_begin() + p.k_chunk) : (k_end() + 3) / 4; }
 int step_texel(int j) { return K_LIST ? tab[p.N + 1 + j] : j; }
+// A_DENSE (with K_LIST): the list places op(B)'s texels only; A's texel of step j is its j-th
+// (a forward by output points, conv.cpp's plan_point_columns(): A the weights in the list's
+// order).
+layout(constant_id = 21) const bool A_DENSE = false;
 // REACH_Z, _Y, _X (gemm_texel; conv.cpp's plan_scatter, plan_forward_reach, plan): a product
 // whose tap from its output point lands outside the input multiplies the input's zero padding
 // (a forward, a weight pass) or is never read (a scatter's, by col2im.comp). Where the taps and
@@ -79,6 +84,7 @@ int k_end() { return p.K; }
 int step_begin() { return 0; }
 int step_end() { return (p.K + 3) / 4; }
 int step_texel(int j) { return j; }
+const bool A_DENSE = false;
 #endif
 
 // Where column n of C is stored: the offset of (0, n), rows a row_stride() apart; -1 when the

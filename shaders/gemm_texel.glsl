@@ -64,9 +64,10 @@ void store_c8(int col, int m, vec4 v, vec4 w) {
   STORE_VEC4_PAIR(C16, C4, idx, c_value4(idx, m, v), c_value4(idx + 1, m, w));
 }
 
-// The texel index of A texel t of step s (k = 4 s); a macro, as arrays passed to functions
-// come out of glslang as invalid SPIR-V once their sizes are specialization constants.
-#define A_TEXEL(t) (a_offset() / 4 + (TRANS_A ? min(k + (t) / (TM / 4), p.K - 1) * lda4 + acol[(t) % (TM / 4)] : arow[t] + s))
+// The texel index of A texel t of step j, at texel s (k = 4 s) of op(B); a macro, as arrays
+// passed to functions come out of glslang as invalid SPIR-V once their sizes are specialization
+// constants.
+#define A_TEXEL(t) (a_offset() / 4 + (TRANS_A ? min(k + (t) / (TM / 4), p.K - 1) * lda4 + acol[(t) % (TM / 4)] : arow[t] + (A_DENSE ? j : s)))
 
 void main() {
   const int lx = int(gl_LocalInvocationID.x), ly = int(gl_LocalInvocationID.y);

@@ -28,9 +28,16 @@ layout(constant_id = 2) const bool INTERLEAVE = false;
 // storage loads go lane by lane), unless the view would exceed maxTexelBufferElements.
 layout(constant_id = 3) const bool TEXEL = false;
 layout(constant_id = 4) const bool QUADS = false;  // src_texels is then an RGBA32F view, dst_off a multiple of 4
+// CHANNELS_LAST: one sample after the other, the channels of each grid point side by side (cs
+// of them, a multiple of 4, zero from `channels` on), one texel per invocation:
+//   dst4[(((b * gz + z) * gy + y) * gx + x) * cs / 4 + q] = channels 4q .. 4q + 3 at (z, y, x),
+// for a forward whose K steps run over the channels at each tap (conv.cpp's
+// plan_point_columns()); no phases (strides are in that pass's column starts). f counts texels:
+// q by div_cs (cs / 4), then x, y, z and b by div_gx, div_gy, div_gz.
+layout(constant_id = 5) const bool CHANNELS_LAST = false;
 layout(binding = 0) readonly buffer Src { float src[]; };
 layout(binding = 1) writeonly buffer Dst { float dst[]; };
-layout(binding = 1) writeonly buffer Dst4 { vec4 dst4[]; };  // INTERLEAVE and QUADS
+layout(binding = 1) writeonly buffer Dst4 { vec4 dst4[]; };  // INTERLEAVE, QUADS and CHANNELS_LAST
 layout(binding = 2) uniform samplerBuffer src_texels;
 layout(push_constant) uniform Push {
   int len, cs, channels, batch;
@@ -139,8 +146,26 @@ void texel_quad(uint t) {
   dst4[d + 3 * copy] = vec4(a.w, n.xyz);
 }
 
+void channels_last_texel(uint f) {
+  const uint point = fast_div(f, p.div_cs), q = f - point * uint(p.cs / 4);
+  const uint row = fast_div(point, p.div_gx), x = point - row * uint(p.gx);
+  const uint zy = fast_div(row, p.div_gy), y = row - zy * uint(p.gy);
+  const uint b = fast_div(zy, p.div_gz), z = zy - b * uint(p.gz);
+  vec4 v;
+  [[unroll]] for (uint j = 0; j < 4; ++j) {  // a load at a clamped index, then a selection
+    const int i = source_index(4 * q + j, 0, z, y, x);
+    const float t = load(b, max(i, 0));
+    v[j] = i < 0 ? 0.0 : t;
+  }
+  dst4[p.dst_off / 4 + f] = v;
+}
+
 void main() {
   const int f = int(flat_index());
+  if (CHANNELS_LAST) {
+    if (f < p.quads) channels_last_texel(uint(f));
+    return;
+  }
   if (QUADS) {
     if (f >= p.quads) return;
     if (INTERLEAVE)

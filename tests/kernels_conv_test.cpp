@@ -170,6 +170,41 @@ TEST_CASE("Weight passes add to the gradient that is there", "[kernels][conv]") 
   }
 }
 
+// A forward whose rows of outputs are not whole texels (8 x 10 outputs, or the 9^3 of the
+// paper's conv3d, here 5^3) takes a column per output point (conv.cpp's plan_point_columns()):
+// from a channels-last copy of x, or, with a kernel 4 wide, from the shifted layout the weight
+// pass reads too. The weight pass that follows with `unchanged` must read the x of this step,
+// not the layout it made of the last step's x in the same tensor.
+TEST_CASE("A weight pass after a forward by output points reads this step's input", "[kernels][conv]") {
+  Context& ctx = test::context();
+  const Case cases[] = {
+      {ConvSpec::conv2d(3, 1, 0), {1, 4, 10, 12}, 6, true},  // channels-last
+      {ConvSpec::conv3d(4, 1, 2), {1, 3, 4, 4, 4}, 5, true},  // four x taps a step
+  };
+  for (const Case& c : cases) {
+    Conv conv(ctx, c.spec, c.input, c.cout, GemmVariant::Texel);
+    const Shape &ys = conv.output_shape(), &ws = conv.weight_shape();
+    auto w = test::random_values(size_t(shape_numel(ws)), 41), b = test::random_values(size_t(ys[1]), 42);
+    auto gy = test::random_values(size_t(shape_numel(ys)), 43);
+    Tensor X = Tensor::empty(ctx, c.input), W = Tensor::from(ctx, ws, w), B = Tensor::from(ctx, {ys[1]}, b);
+    Tensor GY = Tensor::from(ctx, ys, gy), Y = Tensor::empty(ctx, ys), GW = Tensor::empty(ctx, ws), GB = Tensor::empty(ctx, {ys[1]});
+    for (uint64_t step : {1u, 2u}) {
+      auto x = test::random_values(size_t(shape_numel(c.input)), 44 + step);
+      X.upload(x);
+      Recorder rec(ctx);
+      conv.forward(rec, X, W, B, Y);
+      conv.backward_weight(rec, X, GY, GW, GB, /*accumulate=*/false, /*unchanged=*/true);
+      rec.run();
+      std::vector<float> y(size_t(shape_numel(ys))), gw(w.size()), gb(b.size());
+      ref::conv_forward(conv, x, w, b, y);
+      ref::conv_backward_weight(conv, x, gy, gw, gb);
+      INFO(c.spec.describe() << " on " << shape_string(c.input) << ", step " << step);
+      CHECK(test::max_scaled_error(Y.download(), y) < 5e-5);
+      CHECK(test::max_scaled_error(GW.download(), gw) < 5e-5);
+    }
+  }
+}
+
 // The paper decoder's first layer at batch 1: its weight gradient, 2048 x 512 x 64 floats
 // (256 MiB), is over lavapipe's 128 MiB storage binding, so the weight pass (conv_small.comp's
 // WEIGHT) runs on slices of its rows; its forward is conv_small.comp's DATA, its backward-data
