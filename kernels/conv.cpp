@@ -734,7 +734,9 @@ void Conv::Impl::regrid(Recorder& rec, const Layout& l, const Tensor& src, const
   p.div_cs = fast_divisor(uint32_t(cs)), p.div_gx = fast_divisor(uint32_t(gx));
   p.div_gy = fast_divisor(uint32_t(l.g[1])), p.div_gz = fast_divisor(uint32_t(l.g[0])), p.div_batch = fast_divisor(uint32_t(p.batch));
   p.src_off = int32_t(s.offset), p.dst_off = int32_t(d.offset), p.src_texel_off = int32_t(st.offset);
-  auto grid = grid_1d(ctx, uint64_t(quads ? p.quads : l.interleave ? l.len / 4 : l.len + (l.shift4 ? 3 : 0)), kLocal);
+  // (With shifted copies, texels of the layout two at a time: regrid.comp's texel_quads().)
+  const int64_t invocations = quads ? (l.shift4 && !l.interleave ? (p.quads + 1) / 2 : p.quads) : l.interleave ? l.len / 4 : l.len + (l.shift4 ? 3 : 0);
+  auto grid = grid_1d(ctx, uint64_t(invocations), kLocal);
   const std::string name = std::string(l.shift4 ? "regrid_shift4" : l.interleave ? "regrid_interleave" : "regrid") +
                            (quads ? "_quads" : st.whole ? "" : "_storage");
   rec.dispatch(pipeline(ctx, "regrid", name, {BindingKind::Storage, BindingKind::Storage, quads ? BindingKind::Texel : BindingKind::TexelScalar},

@@ -127,23 +127,34 @@ void interleave_quad(uint f) {
 }
 
 // QUADS without INTERLEAVE (rows of whole texels: gx a multiple of 4): texel t of the layout,
-// the quad of one row, and with SHIFT4 texel t of every copy, from texels t and t + 1.
+// the quad of one row, and with SHIFT4 texel t of every copy, from texels t and t + 1 (a, n).
 vec4 layout_texel(uint t) {
   if (4 * t >= uint(p.len)) return vec4(0);
   uint c, ph, b, z, y, xq;
   decode(t, c, ph, b, z, y, xq);
   return source_quad(c, ph, int(b), z, y, xq);
 }
-void texel_quad(uint t) {
-  const vec4 a = layout_texel(t);
+void store_texel(uint t, vec4 a, vec4 n) {
   const int d = p.dst_off / 4 + int(t);
   dst4[d] = a;
   if (!SHIFT4) return;
-  const vec4 n = layout_texel(t + 1);
   const int copy = p.len / 4;  // texels between copies
   dst4[d + copy] = vec4(a.yzw, n.x);
   dst4[d + 2 * copy] = vec4(a.zw, n.xy);
   dst4[d + 3 * copy] = vec4(a.w, n.xyz);
+}
+// With SHIFT4 an invocation stores texels 2u and 2u + 1 of every copy from texels 2u .. 2u + 2
+// of the layout: three decodes and source reads for two texels, where one a texel computed
+// each twice (its own and its neighbour's).
+void texel_quads(uint u) {
+  if (!SHIFT4) {
+    store_texel(u, layout_texel(u), vec4(0));
+    return;
+  }
+  const uint t = 2 * u;
+  const vec4 a = layout_texel(t), b = layout_texel(t + 1);
+  store_texel(t, a, b);
+  if (int(t) + 1 < p.quads) store_texel(t + 1, b, layout_texel(t + 2));
 }
 
 void channels_last_texel(uint f) {
@@ -167,11 +178,11 @@ void main() {
     return;
   }
   if (QUADS) {
-    if (f >= p.quads) return;
-    if (INTERLEAVE)
-      interleave_quad(uint(f));
-    else
-      texel_quad(uint(f));
+    if (INTERLEAVE) {
+      if (f < p.quads) interleave_quad(uint(f));
+    } else if (f < (SHIFT4 ? (p.quads + 1) / 2 : p.quads)) {
+      texel_quads(uint(f));
+    }
     return;
   }
   if (INTERLEAVE) {  // one grid point per invocation, its four samples (cs is then in points)
