@@ -144,8 +144,8 @@ void store_texel(uint t, vec4 a, vec4 n) {
   dst4[d + 3 * copy] = vec4(a.w, n.xyz);
 }
 // With SHIFT4 an invocation stores texels 2u and 2u + 1 of every copy from texels 2u .. 2u + 2
-// of the layout: three decodes and source reads for two texels, where one a texel computed
-// each twice (its own and its neighbour's).
+// of the layout: three decodes and source reads for two texels, where an invocation per texel
+// computed every texel twice (for its own copies and for its neighbour's).
 void texel_quads(uint u) {
   if (!SHIFT4) {
     store_texel(u, layout_texel(u), vec4(0));
