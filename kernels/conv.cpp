@@ -86,6 +86,7 @@ int64_t round4(int64_t v) { return (v + 3) / 4 * 4; }
 struct Geometry {
   int64_t batch, cin, cout;
   Axes in, out, k, s, p, d;
+  Axes tap_axes(int64_t t) const { return Axes{t / (k[1] * k[2]), t / k[2] % k[1], t % k[2]}; }  // tap t's (z, y, x)
 };
 
 struct RegridPush {  // shaders/regrid.comp
@@ -259,7 +260,6 @@ void Conv::Impl::check(const char* pass, const char* what, const Tensor& t, cons
 void Conv::Impl::plan() {
   const Geometry& G = g;
   const int64_t taps = prod(G.k);
-  auto tap_axes = [&](int64_t t) { return Axes{t / (G.k[1] * G.k[2]), t / G.k[2] % G.k[1], t % G.k[2]}; };
 
   // Forward: out[o] = sum_k w[k] x[s o - p + d k]. With x padded by p and split by phase,
   // element s o + d k is phase (d k) % s at grid point o + (d k) / s.
@@ -280,7 +280,7 @@ void Conv::Impl::plan() {
     for (int64_t k = 0; k < fwd.K; ++k) fwd.a_index[size_t(m * fwd.lda + k)] = int32_t(m * fwd.K + k);
   for (int64_t ci = 0; ci < G.cin; ++ci)
     for (int64_t t = 0; t < taps; ++t) {
-      Axes ka = tap_axes(t), ph, off;
+      Axes ka = G.tap_axes(t), ph, off;
       for (int a = 0; a < 3; ++a) ph[a] = G.d[a] * ka[a] % G.s[a], off[a] = G.d[a] * ka[a] / G.s[a];
       fwd.b_start.push_back(int32_t(X.offset(ci, ph, off)));
     }
@@ -308,7 +308,7 @@ void Conv::Impl::plan() {
     const Axes ra{r / (G.s[1] * G.s[2]), r / G.s[2] % G.s[1], r % G.s[2]};
     std::vector<int64_t> ktaps;
     for (int64_t t = 0; t < taps; ++t) {
-      Axes ka = tap_axes(t);
+      Axes ka = G.tap_axes(t);
       bool in_phase = true;
       for (int a = 0; a < 3; ++a) in_phase = in_phase && G.d[a] * ka[a] % G.s[a] == ra[a];
       if (in_phase) ktaps.push_back(t);
@@ -327,7 +327,7 @@ void Conv::Impl::plan() {
           pass.a_index[size_t(ci * pass.lda + co * int64_t(ktaps.size()) + int64_t(j))] = int32_t((co * G.cin + ci) * taps + ktaps[j]);
     for (int64_t co = 0; co < G.cout; ++co)
       for (int64_t t : ktaps) {
-        Axes ka = tap_axes(t), off;
+        Axes ka = G.tap_axes(t), off;
         for (int a = 0; a < 3; ++a) off[a] = tmax[a] - (G.d[a] * ka[a] - ra[a]) / G.s[a];
         pass.b_start.push_back(int32_t(Y.offset(co, {}, off)));
       }
@@ -515,7 +515,6 @@ bool Conv::Impl::plan_point_columns() {
   Pass P;
   P.M = G.cout, P.K = k_work, P.N = G.batch * points, P.lda = k_work;
   P.trans_b = true, P.k_list = true, P.point_columns = true;
-  auto tap_axes = [&](int64_t t) { return Axes{t / (G.k[1] * G.k[2]), t / G.k[2] % G.k[1], t % G.k[2]}; };
   // The starts: column (b, o) reads x[b] from grid point o on (the channels-last grid is not
   // split into stride phases: s o there).
   for (int64_t b = 0; b < G.batch; ++b)
@@ -528,7 +527,7 @@ bool Conv::Impl::plan_point_columns() {
     P.a_source = Pass::ASource::Weight;
     for (int64_t c = 0; c < G.cin; ++c)
       for (int64_t t = 0; t < taps; t += 4) {  // x taps 0 .. 3 of the stride-phase split layout
-        const Axes ka = tap_axes(t);
+        const Axes ka = G.tap_axes(t);
         const Axes ph{G.d[0] * ka[0] % G.s[0], G.d[1] * ka[1] % G.s[1], 0}, off{G.d[0] * ka[0] / G.s[0], G.d[1] * ka[1] / G.s[1], 0};
         P.k_texels.push_back(int32_t(L.offset(c, ph, off) / 4));  // rows of whole texels
       }
@@ -538,7 +537,7 @@ bool Conv::Impl::plan_point_columns() {
       for (int64_t t = 0; t < taps; ++t)
         for (int64_t c = 0; c < G.cin; ++c) P.a_index[size_t(m * P.lda + t * cp + c)] = int32_t((m * G.cin + c) * taps + t);
     for (int64_t t = 0; t < taps; ++t) {
-      const Axes ka = tap_axes(t);
+      const Axes ka = G.tap_axes(t);
       const int64_t at = L.offset(0, {}, {G.d[0] * ka[0], G.d[1] * ka[1], G.d[2] * ka[2]}) / 4;
       for (int64_t q = 0; q < cp / 4; ++q) P.k_texels.push_back(int32_t(at + q));
     }
