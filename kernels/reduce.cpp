@@ -7,10 +7,9 @@ namespace nvs::kernels {
 namespace {
 
 struct ChannelPush {
-  int32_t batch, channels, spatial;
+  ChannelSpan span;
   float scale, beta;
-  int32_t a_off, b_off, mean_off, s0_off, s1_off, a4_off, b4_off, y_off, y4_off;
-  float param;
+  int32_t mean_off, s0_off, s1_off;
 };
 
 // x is N x C x S (any trailing shape flattened into S); mode as in channel_reduce.comp.
@@ -19,7 +18,7 @@ void channel_reduce(Recorder& rec, const char* op, int mode, const Tensor& x, co
                     const Tensor* y = nullptr, float act_param = 0.0f) {
   if (!x.defined() || !s0.defined()) fail(op, "undefined tensor");
   if (x.dims() < 2) fail(op, "needs N x C x ... input, got " + shape_string(x.shape()));
-  const int64_t n = x.size(0), c = x.size(1), s = x.numel() / (n * c);
+  const int64_t c = x.size(1);
   auto need_c = [&](const Tensor* t, const char* what) {
     if (t && (!t->defined() || t->numel() != c))
       fail(op, std::string(what) + " must have " + std::to_string(c) + " elements for input " + shape_string(x.shape()));
@@ -31,29 +30,36 @@ void channel_reduce(Recorder& rec, const char* op, int mode, const Tensor& x, co
   if (act != Act::Identity && (!y || !y->defined() || y->numel() != x.numel()))
     fail(op, std::string("the output of the fused ") + act_name(act) + " must be as large as input " + shape_string(x.shape()));
   Context& ctx = rec.context();
-  AlignedArg ga = aligned_arg(x, Access::Read);
-  AlignedArg gb = dy ? aligned_arg(*dy, Access::Read) : ga;
-  AlignedArg gm = mean ? aligned_arg(*mean, Access::Read) : ga;
+  ChannelOperands in = channel_operands(x, dy, act == Act::Identity ? nullptr : y, act_param);
+  AlignedArg gm = aligned_arg(mean ? *mean : x, Access::Read);
   const Access out_access = beta == 0.0f ? Access::Write : Access::ReadWrite;
-  AlignedArg g0 = aligned_arg(s0, out_access);
-  AlignedArg g1 = s1 ? aligned_arg(*s1, out_access) : aligned_arg(s0, out_access);
-  AlignedArg ta = texel_arg(x), tb = dy ? texel_arg(*dy) : ta;
-  const bool fused = act != Act::Identity;
-  AlignedArg gy = fused ? aligned_arg(*y, Access::Read) : ga, ty = fused ? texel_arg(*y) : ta;
-  ChannelPush p{int32_t(n), int32_t(c), int32_t(s), scale, beta, int32_t(ga.offset), int32_t(gb.offset), int32_t(gm.offset),
-                int32_t(g0.offset), int32_t(g1.offset), int32_t(ta.offset), int32_t(tb.offset), int32_t(gy.offset), int32_t(ty.offset),
-                act_param};
+  AlignedArg g0 = aligned_arg(s0, out_access), g1 = aligned_arg(s1 ? *s1 : s0, out_access);
+  ChannelPush p{in.span, scale, beta, int32_t(gm.offset), int32_t(g0.offset), int32_t(g1.offset)};
   constexpr uint32_t kLocal = 64;
-  const bool v4 = vec4_fits(0, {ta, tb, ty});  // the shader masks the texels planes share
-  auto& pl = pipeline(ctx, "channel_reduce",
-                      std::string("channel_reduce") + char('0' + mode) + (fused ? std::string("_") + act_name(act) : "") + (v4 ? "_vec4" : ""),
-                      {BindingKind::Storage, BindingKind::Storage, BindingKind::Storage, BindingKind::Storage, BindingKind::Storage,
-                       BindingKind::Texel, BindingKind::Texel, BindingKind::Storage, BindingKind::Texel},
-                      {kLocal, uint32_t(mode), v4 ? 1u : 0u, uint32_t(act)}, sizeof p);
-  rec.dispatch(pl, {ga.arg, gb.arg, gm.arg, g0.arg, s1 ? g1.arg : g0.arg, ta.arg, tb.arg, gy.arg, ty.arg}, p, uint32_t(c));
+  in.kinds.insert(in.kinds.end(), 3, BindingKind::Storage);
+  in.args.insert(in.args.end(), {gm.arg, g0.arg, g1.arg});
+  const std::string name = std::string("channel_reduce") + char('0' + mode) + (act != Act::Identity ? std::string("_") + act_name(act) : "") +
+                           (in.vec4 ? "_vec4" : "");
+  rec.dispatch(pipeline(ctx, "channel_reduce", name, in.kinds, {kLocal, uint32_t(mode), in.vec4 ? 1u : 0u, uint32_t(act)}, sizeof p),
+               in.args, &p, sizeof p, uint32_t(c));
 }
 
 }  // namespace
+
+ChannelOperands channel_operands(const Tensor& a, const Tensor* b, const Tensor* y, float param) {
+  const Tensor& bt = b ? *b : a;
+  const Tensor& yt = y ? *y : a;
+  AlignedArg ga = aligned_arg(a, Access::Read), gb = aligned_arg(bt, Access::Read), gy = aligned_arg(yt, Access::Read);
+  AlignedArg ta = texel_arg(a), tb = texel_arg(bt), ty = texel_arg(yt);
+  const int64_t n = a.size(0), c = a.size(1);
+  ChannelOperands o;
+  o.args = {ga.arg, gb.arg, gy.arg, ta.arg, tb.arg, ty.arg};
+  o.kinds = {BindingKind::Storage, BindingKind::Storage, BindingKind::Storage, BindingKind::Texel, BindingKind::Texel, BindingKind::Texel};
+  o.span = {int32_t(n), int32_t(c), int32_t(a.numel() / (n * c)), int32_t(ga.offset), int32_t(gb.offset), int32_t(gy.offset),
+            int32_t(ta.offset), int32_t(tb.offset), int32_t(ty.offset), param};
+  o.vec4 = vec4_fits(0, {ta, tb, ty});  // the shader masks the texels planes share
+  return o;
+}
 
 void channel_sum(Recorder& rec, const Tensor& x, const Tensor& out, float beta, float scale) {
   channel_reduce(rec, "channel_sum", 0, x, nullptr, nullptr, out, nullptr, scale, beta);

@@ -8,6 +8,23 @@
 
 namespace nvs::kernels {
 
+// What shaders/channel_sums.glsl reads, for an N x C x S tensor a (trailing shape flattened into
+// S) with b and y of its size beside it where given (a is bound in their place where not): its
+// bindings 0-5 (a, b, y as storage, then their texel views), its ChannelSpan, and whether its
+// VEC4 path applies.
+struct ChannelSpan {
+  int32_t batch, channels, spatial;
+  int32_t a_off, b_off, y_off, a4_off, b4_off, y4_off;
+  float param;
+};
+struct ChannelOperands {
+  std::vector<Arg> args;
+  std::vector<BindingKind> kinds;
+  ChannelSpan span;
+  bool vec4 = false;
+};
+ChannelOperands channel_operands(const Tensor& a, const Tensor* b, const Tensor* y, float param);
+
 // out[c] = scale * sum over n, s of x[n][c][s] + beta * out[c].
 void channel_sum(Recorder& rec, const Tensor& x, const Tensor& out, float beta = 0.0f, float scale = 1.0f);
 // mean[c] and biased var[c] over n, s of x[n][c][s], in one pass over x.

@@ -157,9 +157,10 @@ TEST_CASE("Batch norm gradients (training and eval, fused activation) match fini
     float h;
   };
   for (const Case& c : {Case{{4, 3, 3, 5}, Act::Identity, true, 3e-2f}, Case{{2, 2, 3, 2, 4}, Act::Elu, true, 3e-2f},
-                        Case{{3, 3, 2, 5}, Act::Elu, false, 1e-2f}}) {
+                        Case{{3, 3, 2, 5}, Act::Elu, false, 1e-2f}})
+  for (BnPlan plan : {BnPlan::Split, BnPlan::PerChannel}) {
     const int64_t C = c.shape[1];
-    BatchNorm bn(ctx, c.shape, c.act, act_default_param(c.act));
+    BatchNorm bn(ctx, c.shape, c.act, act_default_param(c.act), 1e-5f, 0.1f, plan);
     Input x = make_input("x", c.shape, test::random_values(size_t(shape_numel(c.shape)), 1, -2, 2));
     Input g = make_input("gamma", {C}, test::random_values(size_t(C), 2, 0.5, 1.5));
     Input b = make_input("beta", {C}, test::random_values(size_t(C), 3));
@@ -176,7 +177,8 @@ TEST_CASE("Batch norm gradients (training and eval, fused activation) match fini
     forward(rec);
     bn.backward(rec, x.device, Y, GY, x.grad, g.grad, b.grad);
     rec.run();
-    gradcheck(std::string("batchnorm ") + shape_string(c.shape) + " " + act_name(c.act) + (c.training ? " train" : " eval"),
+    gradcheck(std::string("batchnorm ") + shape_string(c.shape) + " " + act_name(c.act) + (c.training ? " train" : " eval") +
+                  (plan == BnPlan::Split ? ", split" : ", per channel"),
               {&x, &g, &b}, forward, Y, gy, c.h);
   }
 }

@@ -54,7 +54,7 @@ TEST_CASE("Activations forward and backward match the reference", "[kernels][ops
     }
 }
 
-TEST_CASE("Batch norm in training and eval mode, with fused activations, matches the reference", "[kernels][ops]") {
+TEST_CASE("Batch norm in training and eval mode, with fused activations, in both plans, matches the reference", "[kernels][ops]") {
   Context& ctx = test::context();
   struct Case {
     Shape shape;
@@ -69,13 +69,14 @@ TEST_CASE("Batch norm in training and eval mode, with fused activations, matches
   for (const Case& c : {Case{{4, 3, 5, 5}, Act::Identity}, Case{{1, 5, 3, 4, 5}, Act::LeakyRelu}, Case{{9, 2, 7, 7}, Act::Elu},
                         Case{{3, 16, 8, 8, 8}, Act::Relu}, Case{{2, 3, 6, 6}, Act::Identity, 30.0f},
                         Case{{4, 3, 5, 5}, Act::Elu, 0.0f, true}})
-    for (bool training : {true, false}) {
+    for (bool training : {true, false})
+    for (BnPlan plan : {BnPlan::Split, BnPlan::PerChannel}) {
       const int64_t N = c.shape[0], C = c.shape[1], S = shape_numel(c.shape) / (N * C);
       const float param = act_default_param(c.act);
       auto x = test::random_values(size_t(shape_numel(c.shape)), 1, -2 + c.mean, 3 + c.mean), gy = test::random_values(x.size(), 2);
       auto gamma = test::random_values(size_t(C), 3, 0.5, 1.5), beta = test::random_values(size_t(C), 4);
       auto rm = test::random_values(size_t(C), 5), rv = test::random_values(size_t(C), 6, 0.5, 2);
-      BatchNorm bn(ctx, c.shape, c.act, param);
+      BatchNorm bn(ctx, c.shape, c.act, param, 1e-5f, 0.1f, plan);
       Shape outer = c.shape;
       outer[0] += 1;
       const int64_t lead = c.offset ? 1 : 0;
@@ -99,7 +100,8 @@ TEST_CASE("Batch norm in training and eval mode, with fused activations, matches
       std::vector<float> y, g, gx(x.size()), dg(static_cast<size_t>(C)), db(static_cast<size_t>(C));
       reference_activation(c.act, param, f.y, gy, y, g);
       ref::batchnorm_backward(x, g, N, C, S, gamma, f, training, gx, dg, db);
-      INFO(shape_string(c.shape) << " " << act_name(c.act) << (training ? " train" : " eval") << (c.offset ? " off a vec4" : ""));
+      INFO(shape_string(c.shape) << " " << act_name(c.act) << (training ? " train" : " eval") << (c.offset ? " off a vec4" : "")
+                                 << (plan == BnPlan::Split ? ", split" : ", per channel"));
       // Nothing stored outside the outputs: their other sample still holds the sentinel.
       for (const Tensor* t : {&y_outer, &gx_outer}) {
         const std::vector<float> all = t->download();
