@@ -108,12 +108,13 @@ void BatchNorm::apply(Recorder& rec, bool backward, const Tensor& x, const Tenso
   ChannelOperands in = channel_operands(x.reshape(ncs), backward ? &g : nullptr, backward && act_ != Act::Identity ? &yr : nullptr, act_param_);
   AlignedArg st4 = texel_arg(stats_, BindingKind::TexelScalar), ao = aligned_arg(out, Access::Write);
   const bool v4 = in.vec4 && vec4_fits(0, {ao});  // the shader masks the texels planes share
+  const int64_t count = shape_numel(shape_) / channels();
   struct {
     ChannelSpan span;
     Bindings bn;
-    float n, eps, momentum, accumulate;
+    float n, inv_n, eps, momentum, accumulate;
     int32_t st4_off, o_off;
-  } p{in.span, k.offsets, float(shape_numel(shape_) / channels()), eps_, momentum_, accumulate,
+  } p{in.span, k.offsets, float(count), 1.0f / float(count), eps_, momentum_, accumulate,
       int32_t(st4.offset), int32_t(ao.offset)};
   in.kinds.insert(in.kinds.end(), {BindingKind::TexelScalar, BindingKind::Storage});
   in.kinds.insert(in.kinds.end(), k.args.size(), BindingKind::Storage);

@@ -33,7 +33,7 @@ layout(binding = 7) writeonly buffer Out4 { vec4 o4[]; };
 layout(push_constant) uniform Push {
   ChannelSpan span;
   BnBindings bn;
-  float n, eps, momentum, accumulate;
+  float n, inv_n, eps, momentum, accumulate;  // inv_n = 1 / n as channel_moments() rounds it
   int st4_off, o_off;
 } p;
 const int L = int(gl_WorkGroupSize.x);
@@ -87,7 +87,7 @@ void main() {
   WORKGROUP_SUM(sums, 2, partial);
   if (lane == 0) {
     if (!BACKWARD) {
-      const vec2 moments = channel_moments(vec2(sums[0], sums[1]) / p.n, m);
+      const vec2 moments = channel_moments(vec2(sums[0], sums[1]) * p.inv_n, m);
       const vec2 f = bn_training_coefficients(p.bn, c, moments.x, moments.y, p.n, p.eps, p.momentum);
       k[0] = f.x;
       k[1] = f.y;
