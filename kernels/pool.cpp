@@ -34,12 +34,13 @@ void MaxPool::record(Recorder& rec, bool backward, const Tensor& src, const Tens
   AlignedArg st = texel_arg(src, BindingKind::TexelScalar);
   const std::array<int64_t, 3>& dd0 = backward ? id_ : od_;
   // The backward scatters where windows do not overlap (after a zero fill: 2x faster than
-  // gathering there), else gathers. Forward and gathers take four neighbouring dst positions
-  // per invocation where dst rows are whole vec4s (one index decomposition, vec4 stores), the
-  // scatter four outputs where output planes are.
+  // gathering there), else gathers. Forward and gathers take four consecutive dst elements per
+  // invocation where dst is whole vec4s (one index decomposition, vec4 stores; the small
+  // preset's 10x10 pooled rows: maxpool2d's forward 1.22-1.62 -> 0.75-1.13 ms), the scatter
+  // four outputs where output planes are.
   const bool scatter = backward && s_[0] >= k_[0] && s_[1] >= k_[1] && s_[2] >= k_[2];
   const bool x4 = scatter ? (od_[0] * od_[1] * od_[2]) % 4 == 0 && a.offset % 4 == 0
-                          : dd0[2] % 4 == 0 && d.offset % 4 == 0 && (backward || a.offset % 4 == 0);
+                          : shape_numel(backward ? in_ : out_) % 4 == 0 && d.offset % 4 == 0 && (backward || a.offset % 4 == 0);
   const bool arg4 = x4 && (scatter || !backward);  // argmax read or written as ivec4s
   if (scatter) fill(rec, dst, 0.0f);
   // The plane, slice and row sizes of what the invocations run over divide the flat index.
@@ -48,7 +49,7 @@ void MaxPool::record(Recorder& rec, bool backward, const Tensor& src, const Tens
   struct {
     FastDivisor div_plane, div_slice, div_row;  // first: uvec2s are 8-byte aligned in the shader's block
     int32_t total, id, ih, iw, od, oh, ow, src_off, arg_off, dst_off, src_texel_off;
-  } p{fast_divisor(uint32_t(dd[0] * dd[1] * dd[2] / w)), fast_divisor(uint32_t(scatter ? 1 : dd[1] * dd[2] / w)), fast_divisor(uint32_t(scatter ? 1 : dd[2] / w)),
+  } p{fast_divisor(uint32_t(dd[0] * dd[1] * dd[2] / (scatter ? w : 1))), fast_divisor(uint32_t(scatter ? 1 : dd[1] * dd[2])), fast_divisor(uint32_t(scatter ? 1 : dd[2])),
       int32_t(shape_numel(backward && !scatter ? in_ : out_) / w), int32_t(id_[0]), int32_t(id_[1]), int32_t(id_[2]), int32_t(od_[0]),
       int32_t(od_[1]), int32_t(od_[2]), int32_t(s.offset), int32_t(arg4 ? a.offset / 4 : a.offset), int32_t(scatter ? d.offset : d.offset / w),
       int32_t(st.offset)};

@@ -22,10 +22,9 @@ layout(constant_id = 10) const int PW = 0;
 // Backward where windows do not overlap (stride >= kernel): dst was zeroed, and each output
 // puts its gradient at its argmax; otherwise each input gathers from its windows.
 layout(constant_id = 11) const bool SCATTER = false;
-// X4: each invocation takes four neighbouring positions along x of a dst row (that row's length
-// a multiple of 4, dst and argmax offsets too): one index decomposition and vec4 stores for
-// four; scattering, four neighbouring outputs of a plane (its size a multiple of 4), their
-// argmax read as one ivec4.
+// X4: each invocation takes four consecutive dst elements (dst's size a multiple of 4, dst and
+// argmax offsets too): one index decomposition and vec4 stores for four; scattering, four
+// neighbouring outputs of a plane (its size a multiple of 4), their argmax read as one ivec4.
 layout(constant_id = 12) const bool X4 = false;
 // TEXEL: src read through an R32F texel view (llvmpipe fetches texels for all lanes at once;
 // storage loads go lane by lane), unless the view would exceed maxTexelBufferElements.
@@ -100,19 +99,25 @@ void main() {
     [[unroll]] for (int j = 0; j < W; ++j) dst[base + at[j]] = src_at(i * W + j);
     return;
   }
-  // dst coordinates: plane, z, y, x (the first of W).
-  const int row = (BACKWARD ? p.iw : p.ow) / W, slice = (BACKWARD ? p.ih : p.oh) * row;
-  const int plane = int(fast_div(uint(i), p.div_plane));
-  const int at = i - plane * (BACKWARD ? p.id : p.od) * slice;
-  const int z = int(fast_div(uint(at), p.div_slice));
-  const int r = at - z * slice;
-  const int y = int(fast_div(uint(r), p.div_row));
-  const int x = (r - y * row) * W;
+  // dst coordinates of element i W: plane, z, y, x; the other W - 1 follow it in memory order,
+  // across rows and planes (dst rows need not be whole vec4s).
+  const int depth = BACKWARD ? p.id : p.od, height = BACKWARD ? p.ih : p.oh, row = BACKWARD ? p.iw : p.ow;
+  const int slice = height * row, e = i * W;
+  int plane = int(fast_div(uint(e), p.div_plane)), at = e - plane * depth * slice;
+  int z = int(fast_div(uint(at), p.div_slice)), r = at - z * slice;
+  int y = int(fast_div(uint(r), p.div_row)), x = r - y * row;
   vec4 v;
   ivec4 arg;
   [[unroll]] for (int j = 0; j < W; ++j) {
-    if (BACKWARD) v[j] = window_grad(plane * p.od * p.oh * p.ow, z, y, x + j);
-    else window_max(plane * p.id * p.ih * p.iw, z, y, x + j, v[j], arg[j]);
+    if (j > 0 && ++x == row) {  // carried, not divided again (fast_div() three times cost more)
+      x = 0;
+      if (++y == height) {
+        y = 0;
+        if (++z == depth) z = 0, ++plane;
+      }
+    }
+    if (BACKWARD) v[j] = window_grad(plane * p.od * p.oh * p.ow, z, y, x);
+    else window_max(plane * p.id * p.ih * p.iw, z, y, x, v[j], arg[j]);
   }
   if (X4) {
     if (!BACKWARD) argmax4[p.arg_off + i] = arg;

@@ -130,7 +130,12 @@ TEST_CASE("Max pooling 2-D and 3-D matches the reference, argmax included", "[ke
                         // scatter (planes of whole vec4s), in both passes (overlapping windows), in the
                         // backward only.
                         Case{{2, 3, 6, 16, 16}, {2, 2, 2}, {0, 0, 0}, {0, 0, 0}}, Case{{2, 2, 24, 24}, {1, 3, 3}, {0, 2, 2}, {0, 1, 1}},
-                        Case{{2, 3, 4, 12, 12}, {2, 3, 3}, {0, 2, 2}, {0, 1, 1}}}) {
+                        Case{{2, 3, 4, 12, 12}, {2, 3, 3}, {0, 2, 2}, {0, 1, 1}},
+                        // Four consecutive dst elements an invocation where rows are not whole vec4s:
+                        // groups that cross rows and planes (forward, scatter), rows, slices and planes
+                        // (3-D), and in the gathering backward.
+                        Case{{1, 4, 9, 9}, {1, 3, 3}, {0, 0, 0}, {0, 0, 0}}, Case{{2, 2, 6, 6, 6}, {2, 2, 2}, {0, 0, 0}, {0, 0, 0}},
+                        Case{{1, 4, 7, 7}, {1, 3, 3}, {0, 2, 2}, {0, 1, 1}}}) {
     MaxPool pool(ctx, c.shape, c.k, c.s, c.p);
     const Shape& ys = pool.output_shape();
     // Distinct values so the argmax is unique.
