@@ -1,6 +1,6 @@
 // Batch norm's per-channel coefficients and its per-texel arithmetic (PyTorch's semantics),
-// shared by batchnorm_stats.comp, batchnorm_apply.comp and batchnorm_channel.comp. The
-// coefficients live in `st`, seven rows of C floats: mean, var, invstd, scale, shift, s0, s1,
+// shared by batchnorm_stats.comp and batchnorm_apply.comp (kernels/batchnorm.hpp's two plans).
+// The coefficients live in `st`, seven rows of C floats: mean, var, invstd, scale, shift, s0, s1,
 // with y = x scale + shift. The including shader includes activation.glsl first and, for the
 // coefficients' functions, defines BN_BINDING, the first of the seven bindings they use.
 #ifdef BN_BINDING
@@ -11,7 +11,8 @@ layout(std430, binding = BN_BINDING + 3) buffer RunMean { float rmean[]; };
 layout(std430, binding = BN_BINDING + 4) buffer RunVar { float rvar[]; };
 layout(std430, binding = BN_BINDING + 5) buffer DGamma { float dgamma[]; };
 layout(std430, binding = BN_BINDING + 6) buffer DBeta { float dbeta[]; };
-// Each binding's element offset, and st's row length C (kernels/batchnorm.cpp's BnBindings).
+// Each binding's element offset, and st's row length C (kernels/batchnorm.hpp's
+// BatchNorm::Bindings).
 struct BnBindings {
   int channels, st, gamma, beta, rmean, rvar, dgamma, dbeta;
 };
