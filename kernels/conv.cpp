@@ -66,10 +66,16 @@ TexelBlock texel_block(int64_t M, int64_t N, int64_t K, bool trans_a, uint32_t s
   }
   // 32 columns a workgroup when N is at most 32; 96 (TG 3) when 128 would compute at least 8/7
   // as many: the transposed convolutions from 2^3 have N = 192 (24 samples x 8 points), of which
-  // 128-column rows computed 256.
+  // 128-column rows computed 256. 32 x 32 blocks, one row of invocations a workgroup (256
+  // columns), unless they compute more than 8/7 of the columns the narrower ones do: per
+  // product they were 10-30% faster (the paper conv2d 224^2 forward 108.7 -> 83.2 ms, the small
+  // transposed convolution from 4^3 37.7 -> 44.5 GFLOP/s; bench/RESULTS.md).
   if (M > 16) {
     const auto padded = [&](int64_t cols) { return (N + cols - 1) / cols * cols; };
-    return {N <= 32 ? 2u : 8u, 4, 32, N > 32 && 8 * padded(96) <= 7 * padded(128) ? 3u : 4u};
+    if (N <= 32) return {2, 4, 32, 4};
+    const uint32_t tg = 8 * padded(96) <= 7 * padded(128) ? 3u : 4u;
+    if (7 * padded(256) <= 8 * padded(32 * tg)) return {8, 1, 32, 8};
+    return {8, 4, 32, tg};
   }
   const uint32_t tm = M <= 4 ? 4 : M <= 8 ? 8 : 16;
   return {N <= 64 ? 2u : 8u, 1, tm, 8};
