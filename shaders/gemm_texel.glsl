@@ -23,7 +23,7 @@ WIDE_WORDS_VIEW(2, Cbuf16, C16)
 
 // The register block: TM rows x 4 TG columns of C per invocation. Larger than the register
 // file, but on lavapipe the spilled accumulators cost less than the texel gathers a bigger
-// block saves: 32 x 16 measured fastest here (bench/RESULTS.md).
+// block saves: 32 x 32 measured fastest here, then 32 x 16 (bench/RESULTS.md).
 layout(constant_id = 4) const int TM = 32;  // a multiple of 4
 layout(constant_id = 5) const int TG = 4;
 // LANES_K: the lanes along x (a whole subgroup: the host takes it only where the workgroup's
