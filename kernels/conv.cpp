@@ -36,10 +36,10 @@ namespace {
 
 // The texel variant's block: WY x WX invocations of TM rows x 4 TG columns each (lanes along
 // K with lanes_k: gemm_texel.glsl's LANES_K). 32 x 32 (32 x 16 where that pads fewer columns)
-// is the fastest block on products with many rows (bench/RESULTS.md); a product with few (a convolution to 1-16 channels: the
-// decoder's last layers, the fusion's score net, the refiner's narrow layers) takes the
-// smallest TM of 4, 8, 16 that covers M and wider rows of columns instead, so the block is not
-// mostly padding. (Few sizes, not one per M: each is another llvmpipe compile, 5-45 s.)
+// is the fastest block on products with many rows (bench/RESULTS.md); a product with few (a
+// convolution to 1-16 channels: the decoder's last layers, the fusion's score net, the
+// refiner's narrow layers) takes the smallest TM of 4, 8, 16 that covers M and wider rows of
+// columns instead, so the block is not mostly padding. (Few sizes, not one per M: each is another llvmpipe compile, 5-45 s.)
 struct TexelBlock {
   uint32_t wx, wy, tm, tg;
   bool lanes_k = false;
