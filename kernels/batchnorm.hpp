@@ -12,7 +12,7 @@
 // - PerChannel: one dispatch, a workgroup per channel that sums its statistics, makes its
 //   coefficients and applies them, its second read of the channel mostly from cache. For CPU
 //   devices, where a few workgroups a core are enough and the data read twice stays near the
-//   core (bench/RESULTS.md: about a third off each pass on lavapipe); a GPU would run only C
+//   core (bench/RESULTS.md: 22-41% off each pass on lavapipe); a GPU would run only C
 //   workgroups.
 // Auto takes PerChannel on CPU devices. Eval mode is always split (no sums to make).
 #include <vector>
