@@ -39,7 +39,8 @@ namespace {
 // is the fastest block on products with many rows (bench/RESULTS.md); a product with few (a
 // convolution to 1-16 channels: the decoder's last layers, the fusion's score net, the
 // refiner's narrow layers) takes the smallest TM of 4, 8, 16 that covers M and wider rows of
-// columns instead, so the block is not mostly padding. (Few sizes, not one per M: each is another llvmpipe compile, 5-45 s.)
+// columns instead, so the block is not mostly padding. (Few sizes, not one per M: each is
+// another llvmpipe compile, 5-45 s.)
 struct TexelBlock {
   uint32_t wx, wy, tm, tg;
   bool lanes_k = false;
@@ -67,9 +68,9 @@ TexelBlock texel_block(int64_t M, int64_t N, int64_t K, bool trans_a, uint32_t s
   // 32 columns a workgroup when N is at most 32; 96 (TG 3) when 128 would compute at least 8/7
   // as many: the transposed convolutions from 2^3 have N = 192 (24 samples x 8 points), of which
   // 128-column rows computed 256. 32 x 32 blocks, one row of invocations a workgroup (256
-  // columns), unless they compute more than 8/7 of the columns the narrower ones do: per
-  // product they were 10-30% faster (the paper conv2d 224^2 forward 108.7 -> 83.2 ms, the small
-  // transposed convolution from 4^3 37.7 -> 44.5 GFLOP/s; bench/RESULTS.md).
+  // columns), unless they compute more than 8/7 of the columns the narrower ones do: forwards
+  // and data passes ran 7-18% faster with them, weight passes -5% to +4% (the small transposed
+  // convolution from 4^3's forward 37.5-38.0 -> 44.0-45.4 GFLOP/s; bench/RESULTS.md).
   if (M > 16) {
     const auto padded = [&](int64_t cols) { return (N + cols - 1) / cols * cols; };
     if (N <= 32) return {2, 4, 32, 4};
