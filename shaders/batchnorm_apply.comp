@@ -74,7 +74,7 @@ void main() {
     const int first = plane * p.span.spatial, i = first / w + int(gl_GlobalInvocationID.x);
     if (i >= (first + p.span.spatial + w - 1) / w) return;
     const vec2 f = vec2(coefficient(c, 3), coefficient(c, 4));
-    const vec3 kb = vec3(coefficient(c, 3), TRAIN ? coefficient(c, 0) : 0.0, TRAIN ? coefficient(c, 2) : 0.0);
+    const vec3 kb = vec3(f.x, TRAIN ? coefficient(c, 0) : 0.0, TRAIN ? coefficient(c, 2) : 0.0);
     const vec3 sums = TRAIN ? vec3(coefficient(c, 5), coefficient(c, 6), p.n) : vec3(0, 0, 1);
     apply_texel(plane, i, f, kb, sums);
     return;
