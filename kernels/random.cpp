@@ -25,10 +25,11 @@ static void random_fill(Recorder& rec, const Tensor& t, uint64_t seed, uint32_t 
     float a, b;
     int32_t o_off;
   } p{int32_t(t.numel()), uint32_t(seed), uint32_t(seed >> 32), stream, a, b, int32_t(o.offset)};
+  const bool v4 = vec4_fits(t.numel(), {o});
   constexpr uint32_t kLocal = 256;
-  auto grid = grid_1d(ctx, uint64_t(t.numel()), kLocal);
-  rec.dispatch(pipeline(ctx, "random", dist == 0 ? "random_uniform" : "random_normal", {BindingKind::Storage},
-                        {kLocal, uint32_t(dist)}, sizeof p),
+  auto grid = grid_1d(ctx, uint64_t((t.numel() + 3) / 4), kLocal);  // a Philox block of four elements per invocation
+  rec.dispatch(pipeline(ctx, "random", std::string(dist == 0 ? "random_uniform" : "random_normal") + (v4 ? "_vec4" : ""),
+                        {BindingKind::Storage}, {kLocal, uint32_t(dist), v4 ? 1u : 0u}, sizeof p),
                {o.arg}, p, grid.x, grid.y);
 }
 

@@ -2,6 +2,7 @@
 // 1 and batches larger than a workgroup, every mode.
 #include <algorithm>
 #include <bit>
+#include <cmath>
 #include <limits>
 #include <numeric>
 
@@ -301,6 +302,28 @@ TEST_CASE("Philox on the device gives the Random123 known answers and the CPU ge
   CHECK(umin >= -2.0);
   CHECK(umax < 5.0);
   CHECK(u != u2);  // streams differ
+  // Whole vec4s (one vector store a block) and a fill at an odd offset of odd length (element
+  // stores, the last block cut short) give each element the CPU generator's value.
+  const int64_t m = 4096;
+  Tensor Big = Tensor::empty(ctx, {m + 5});
+  const Tensor whole = Big.slice(0, m), odd = Big.slice(m - 1003, m - 2);  // odd: 1001 elements at offset m - 1003
+  random_normal(rec, whole, 9, 2, 0.5f, 3.0f);
+  rec.run();
+  auto wv = Big.download();
+  random_uniform(rec, odd, 9, 2, -1.0f, 1.0f);
+  rec.run();
+  auto ov = Big.download();
+  const auto cpu_u01 = [](uint32_t r) { return (float(r >> 8) + 1.0f) * (1.0f / 16777216.0f); };
+  for (int64_t i : {int64_t(0), int64_t(3), int64_t(4), int64_t(998), int64_t(1000), m - 1}) {
+    auto r = kernels::philox4x32({uint32_t(i / 4), 2, 0, 0}, {9, 0});
+    const size_t j = size_t(i % 4 / 2);
+    const double radius = std::sqrt(-2.0 * std::log(double(cpu_u01(r[2 * j])))), angle = 6.283185307179586 * cpu_u01(r[2 * j + 1]);
+    const double normal = 0.5 + 3.0 * radius * (i % 2 == 0 ? std::cos(angle) : std::sin(angle));
+    if (i < m - 1003) CHECK(wv[size_t(i)] == Approx(normal).margin(1e-4));
+    if (i < 1001) CHECK(ov[size_t(m - 1003 + i)] == Approx(-1.0f + 2.0f * (cpu_u01(r[size_t(i % 4)]) - 1.0f / 16777216.0f)).margin(1e-6));
+  }
+  CHECK(ov[size_t(m - 1004)] == wv[size_t(m - 1004)]);  // outside the odd fill: untouched
+  CHECK(ov[size_t(m - 2)] == wv[size_t(m - 2)]);
 }
 
 // 22 x 1030 -> 1031: a batch of a few columns against a long K both ways (lanes along K).
