@@ -1,6 +1,8 @@
 // Training-kernel benchmarks: each op on the small preset's shapes and the paper preset's
-// convolution shapes at batch 1, every pass timed separately, against the CPU reference
-// (Eigen / plain loops) in the same run.
+// convolution shapes at batch 1, read off their models' layers (model_shapes.hpp), every pass
+// timed separately, against the CPU reference (Eigen / plain loops) in the same run.
+#include <algorithm>
+#include <cmath>
 #include <random>
 
 #include "bench.hpp"
@@ -14,8 +16,11 @@
 #include "kernels/loss.hpp"
 #include "kernels/optimizer.hpp"
 #include "kernels/pool.hpp"
+#include "kernels/random.hpp"
 #include "kernels/reference.hpp"
 #include "kernels/softmax.hpp"
+#include "model_shapes.hpp"
+#include "trainer/model/config.hpp"
 
 namespace nvs::bench {
 
@@ -44,18 +49,30 @@ void time_pass(Suite& s, const std::string& name, const char* pass, const std::s
   if (!s.wanted(name, pass) || !s.shape_wanted(shape)) return;
   Recorder rec(s.context());
   const int runs = s.options().runs;
+  // In training a pass is one of a step's thousand dispatches in one submission, so a short
+  // pass timed as a submission of its own would count a submit and a wait (empty_dispatch's
+  // figure) it does not pay there: one shorter than kFillMs is recorded `reps` times into each
+  // timed submission (as many as take about kFillMs, at most kMaxReps), and its time is the
+  // submission's over reps. The recorder puts its barriers between them, as in a step.
+  constexpr double kFillMs = 2.0;
+  constexpr int kMaxReps = 32;
+  int reps = 1;
   double ms;
   try {
-    ms = median_ms(runs, [&] {
-      device(rec);
+    const auto submit = [&] {
+      for (int i = 0; i < reps; ++i) device(rec);
       rec.run();
-    });
+    };
+    const double once = median_ms(1, submit);  // after its warm-up run
+    reps = std::clamp(int(kFillMs / std::max(once, 1e-3)), 1, kMaxReps);
+    ms = median_ms(runs, submit) / reps;
   } catch (const Error& e) {
     s.skip(name, pass, shape, e.what());
     return;
   }
   const double ref_ms = median_ms(std::min(runs, 3), cpu);
   Result r{name, pass, shape, ms, runs, std::nullopt, std::nullopt, Reference{ref_name, ref_ms}};
+  if (reps > 1) r.extra["passes_per_submission"] = reps;
   if (flops > 0) r.gflops = flops / ms * 1e-6, r.extra["reference_gflops"] = flops / ref_ms * 1e-6;
   if (bytes > 0) r.gbps = bytes / ms * 1e-6, r.extra["reference_gbps"] = bytes / ref_ms * 1e-6;
   r.target = target;
@@ -71,8 +88,16 @@ struct ConvCase {
 
 void conv_bench(Suite& s, const ConvCase& c) {
   Context& ctx = s.context();
-  kernels::Conv conv(ctx, c.spec, c.input, c.cout);
   const std::string name = c.spec.transposed ? "conv_transpose3d" : c.spec.dims == 2 ? "conv2d" : "conv3d";
+  if (!s.wanted(name, {"forward", "backward_data", "backward_weight"})) return;
+  std::optional<kernels::Conv> planned;
+  try {
+    planned.emplace(ctx, c.spec, c.input, c.cout);
+  } catch (const Error& e) {  // planning it already needs more than the device allows
+    s.skip(name, "all", std::string(c.preset) + " " + c.spec.describe() + " " + shape_string(c.input), e.what());
+    return;
+  }
+  const kernels::Conv& conv = *planned;
   const Shape &ys = conv.output_shape(), &ws = conv.weight_shape();
   auto x = random_vector(shape_numel(c.input), 1), w = random_vector(shape_numel(ws), 2), gy = random_vector(shape_numel(ys), 3);
   std::vector<float> b(size_t(ys[1]), 0.1f), y(size_t(shape_numel(ys))), gx(x.size()), gw(w.size()), gb(b.size());
@@ -127,17 +152,99 @@ void activation_bench(Suite& s, kernels::Act a, const Shape& shape) {
   Tensor X = Tensor::from(ctx, shape, x), Y = Tensor::empty(ctx, shape), GY = Tensor::from(ctx, shape, gy), GX = Tensor::empty(ctx, shape);
   const std::string name = kernels::act_name(a), sh = "small " + shape_string(shape);
   const int code = int(a);
+  const bool from_input = a == kernels::Act::Clamp01;  // its gradient is taken from x, the others' from y
   time_pass(s, name, "forward", sh, 0, 2 * kF * double(n), [&](Recorder& rec) { kernels::activation_forward(rec, a, X, Y, param); },
             "cpu_loop", [&] {
               for (size_t i = 0; i < x.size(); ++i) y[i] = ref::act(code, x[i], param);
             }, kBandwidthTarget);
   time_pass(s, name, "backward", sh, 0, 3 * kF * double(n),
-            [&](Recorder& rec) { kernels::activation_backward(rec, a, Y, GY, GX, param); }, "cpu_loop", [&] {
-              for (size_t i = 0; i < x.size(); ++i) gx[i] = gy[i] * ref::act_grad(code, y[i], param);
+            [&](Recorder& rec) { kernels::activation_backward(rec, a, from_input ? X : Y, GY, GX, param); }, "cpu_loop", [&] {
+              const std::vector<float>& saved = from_input ? x : y;
+              for (size_t i = 0; i < x.size(); ++i) gx[i] = gy[i] * ref::act_grad(code, saved[i], param);
             }, kBandwidthTarget);
 }
 
-void batchnorm_bench(Suite& s, const std::string& name, const Shape& shape, kernels::Act a) {
+// The element-wise arithmetic of the model: skip connections' add (whose backward is the
+// gradient itself, passed on to both inputs) and scale (whose backward is itself).
+void elementwise_bench(Suite& s, const Shape& add_shape, const Shape& scale_shape) {
+  Context& ctx = s.context();
+  if (s.wanted("add", "forward")) {
+    const int64_t n = shape_numel(add_shape);
+    auto x = random_vector(n, 1), y = random_vector(n, 2);
+    std::vector<float> z(x.size());
+    Tensor X = Tensor::from(ctx, add_shape, x), Y = Tensor::from(ctx, add_shape, y), Z = Tensor::empty(ctx, add_shape);
+    time_pass(s, "add", "forward", "small " + shape_string(add_shape), 0, 3 * kF * double(n),
+              [&](Recorder& rec) { kernels::add(rec, X, Y, Z); }, "cpu_loop", [&] {
+                for (size_t i = 0; i < x.size(); ++i) z[i] = x[i] + y[i];
+              }, kBandwidthTarget);
+  }
+  if (s.wanted("scale", "forward")) {
+    const int64_t n = shape_numel(scale_shape);
+    auto x = random_vector(n, 1);
+    std::vector<float> y(x.size());
+    Tensor X = Tensor::from(ctx, scale_shape, x), Y = Tensor::empty(ctx, scale_shape);
+    time_pass(s, "scale", "forward", "small " + shape_string(scale_shape), 0, 2 * kF * double(n),
+              [&](Recorder& rec) { kernels::scale(rec, 0.5f, X, Y); }, "cpu_loop", [&] {
+                for (size_t i = 0; i < x.size(); ++i) y[i] = 0.5f * x[i];
+              }, kBandwidthTarget);
+  }
+}
+
+// The decoder's channel concatenation (features and coarse volume) and its backward, the two
+// slices of the gradient: each reads and writes every element once.
+void concat_bench(Suite& s, const Shape& a_shape, int64_t b_channels) {
+  if (!s.wanted("concat", "forward") && !s.wanted("slice", "forward")) return;
+  Context& ctx = s.context();
+  Shape b_shape = a_shape, out_shape = a_shape;
+  b_shape[1] = b_channels, out_shape[1] += b_channels;
+  const int64_t N = a_shape[0], na = shape_numel(a_shape) / N, nb = shape_numel(b_shape) / N, n = shape_numel(out_shape);
+  auto a = random_vector(N * na, 1), b = random_vector(N * nb, 2), o = random_vector(n, 3);
+  std::vector<float> a2(a.size()), b2(b.size()), o2(o.size());
+  Tensor A = Tensor::from(ctx, a_shape, a), B = Tensor::from(ctx, b_shape, b), O = Tensor::from(ctx, out_shape, o);
+  Tensor A2 = Tensor::empty(ctx, a_shape), B2 = Tensor::empty(ctx, b_shape), O2 = Tensor::empty(ctx, out_shape);
+  const std::string sh = "small " + shape_string(a_shape) + " + " + shape_string(b_shape) + " -> " + shape_string(out_shape);
+  time_pass(s, "concat", "forward", sh, 0, 2 * kF * double(n), [&](Recorder& rec) { kernels::concat_channels(rec, {A, B}, O2); },
+            "cpu_loop", [&] {
+              for (int64_t i = 0; i < N; ++i) {
+                std::copy_n(a.begin() + i * na, na, o2.begin() + i * (na + nb));
+                std::copy_n(b.begin() + i * nb, nb, o2.begin() + i * (na + nb) + na);
+              }
+            }, kBandwidthTarget);
+  time_pass(s, "slice", "forward", sh + ", both slices", 0, 2 * kF * double(n),
+            [&](Recorder& rec) {
+              kernels::slice_channels(rec, O, 0, A2);
+              kernels::slice_channels(rec, O, a_shape[1], B2);
+            },
+            "cpu_loop", [&] {
+              for (int64_t i = 0; i < N; ++i) {
+                std::copy_n(o.begin() + i * (na + nb), na, a2.begin() + i * na);
+                std::copy_n(o.begin() + i * (na + nb) + na, nb, b2.begin() + i * nb);
+              }
+            }, kBandwidthTarget);
+}
+
+// Philox fills for initialisation: normal(0, sigma) over the largest weight; the CPU loop
+// runs the same generator and Box-Muller, one block of four per four elements.
+void random_bench(Suite& s, int64_t n) {
+  if (!s.wanted("random", "forward")) return;
+  Context& ctx = s.context();
+  Tensor T = Tensor::empty(ctx, {n});
+  std::vector<float> t(static_cast<size_t>(n));
+  time_pass(s, "random", "forward", "small " + std::to_string(n) + " normal", 0, kF * double(n),
+            [&](Recorder& rec) { kernels::random_normal(rec, T, 7, 1, 0.0f, 0.01f); }, "cpu_loop", [&] {
+              const auto u01 = [](uint32_t r) { return float((r >> 8) + 1) * (1.0f / 16777216.0f); };
+              for (int64_t i = 0; i < n; i += 4) {
+                const auto r = kernels::philox4x32({uint32_t(i / 4), 1, 0, 0}, {7, 0});
+                for (int j = 0; j < 2; ++j) {
+                  const float radius = std::sqrt(-2.0f * std::log(u01(r[size_t(2 * j)]))), angle = 6.2831853f * u01(r[size_t(2 * j + 1)]);
+                  for (int k = 0; k < 2 && i + 2 * j + k < n; ++k) t[size_t(i + 2 * j + k)] = 0.01f * radius * (k == 0 ? std::cos(angle) : std::sin(angle));
+                }
+              }
+            });
+}
+
+void batchnorm_bench(Suite& s, const Shape& shape, kernels::Act a) {
+  const std::string name = shape.size() == 4 ? "batchnorm2d" : "batchnorm3d";
   if (!s.wanted(name, {"forward", "backward"})) return;
   Context& ctx = s.context();
   const int64_t N = shape[0], C = shape[1], n = shape_numel(shape), S = n / (N * C);
@@ -157,10 +264,11 @@ void batchnorm_bench(Suite& s, const std::string& name, const Shape& shape, kern
             "cpu_loop", [&] { ref::batchnorm_backward(x, gy, N, C, S, gamma, f, true, gx, dg, db); }, kBandwidthTarget);
 }
 
-void maxpool_bench(Suite& s, const std::string& name, const Shape& shape, int k) {
+void maxpool_bench(Suite& s, const Shape& shape, int k, int stride, int pad) {
+  const std::string name = shape.size() == 4 ? "maxpool2d" : "maxpool3d";
   if (!s.wanted(name, {"forward", "backward"})) return;
   Context& ctx = s.context();
-  kernels::MaxPool pool(ctx, shape, {k, k, k});
+  kernels::MaxPool pool(ctx, shape, {k, k, k}, {stride, stride, stride}, {pad, pad, pad});
   const Shape& ys = pool.output_shape();
   const int64_t n = shape_numel(shape), m = shape_numel(ys);
   auto x = random_vector(n, 1), gy = random_vector(m, 2);
@@ -169,8 +277,9 @@ void maxpool_bench(Suite& s, const std::string& name, const Shape& shape, int k)
   Tensor X = Tensor::from(ctx, shape, x), Y = Tensor::empty(ctx, ys), GY = Tensor::from(ctx, ys, gy), GX = Tensor::empty(ctx, shape);
   const bool is3 = shape.size() == 5;
   ref::PoolGeom g{shape[0] * shape[1], {is3 ? shape[2] : 1, shape[shape.size() - 2], shape.back()},
-                  {is3 ? ys[2] : 1, ys[ys.size() - 2], ys.back()}, {is3 ? k : 1, k, k}, {is3 ? k : 1, k, k}, {0, 0, 0}};
-  const std::string sh = "small " + shape_string(shape) + " k" + std::to_string(k);
+                  {is3 ? ys[2] : 1, ys[ys.size() - 2], ys.back()}, {is3 ? k : 1, k, k}, {is3 ? stride : 1, stride, stride},
+                  {is3 ? pad : 0, pad, pad}};
+  const std::string sh = "small " + shape_string(shape) + " k" + std::to_string(k) + " s" + std::to_string(stride) + " p" + std::to_string(pad);
   // Forward reads x, writes y and the argmax; backward reads gy and the argmax, writes gx.
   time_pass(s, name, "forward", sh, 0, kF * double(n + 2 * m), [&](Recorder& rec) { pool.forward(rec, X, Y); }, "cpu_loop",
             [&] { ref::maxpool_forward(g, x, y, argmax); }, kBandwidthTarget);
@@ -233,10 +342,15 @@ void loss_bench(Suite& s, int64_t B, int64_t K, int64_t N) {
             [&] { ref::iou_counts(r, tt, B * K, th); });
 }
 
-void adam_bench(Suite& s, const std::vector<int64_t>& sizes) {
-  if (!s.wanted("adam", "step")) return;
+// Adam (`adam`) or SGD with momentum (`sgd`) over the small model's parameter buffers, clipped
+// by the global norm as training runs them.
+void optimizer_bench(Suite& s, kernels::OptimizerConfig::Kind kind, const std::vector<int64_t>& sizes) {
+  const bool adam = kind == kernels::OptimizerConfig::Adam;
+  const char* name = adam ? "adam" : "sgd";
+  if (!s.wanted(name, "step")) return;
   Context& ctx = s.context();
   kernels::OptimizerConfig cfg;
+  cfg.kind = kind;
   cfg.max_grad_norm = 1.0f;
   std::vector<std::pair<Tensor, Tensor>> params;
   std::vector<std::vector<float>> w, g, m, v;
@@ -250,53 +364,50 @@ void adam_bench(Suite& s, const std::vector<int64_t>& sizes) {
   kernels::Optimizer opt(ctx, cfg, params);
   int64_t step = 0, ref_step = 0;
   const std::string sh = "small " + std::to_string(sizes.size()) + " buffers, " + std::to_string(total) + " parameters, clip 1";
-  // Reads w, g, m, v (and g again for the norm), writes w, m, v.
-  time_pass(s, "adam", "step", sh, 0, 8 * kF * double(total), [&](Recorder& rec) { opt.step(rec, ++step); }, "cpu_loop", [&] {
+  // Adam reads w, g, m, v (and g again for the norm) and writes w, m, v; SGD has no v.
+  time_pass(s, name, "step", sh, 0, (adam ? 8 : 6) * kF * double(total), [&](Recorder& rec) { opt.step(rec, ++step); }, "cpu_loop", [&] {
     ++ref_step;
-    for (size_t i = 0; i < w.size(); ++i) ref::adam_step(w[i], g[i], m[i], v[i], ref_step, cfg.lr, cfg.beta1, cfg.beta2, cfg.eps, 0, 1);
+    for (size_t i = 0; i < w.size(); ++i) {
+      if (adam) ref::adam_step(w[i], g[i], m[i], v[i], ref_step, cfg.lr, cfg.beta1, cfg.beta2, cfg.eps, 0, 1);
+      else ref::sgd_step(w[i], g[i], m[i], ref_step, cfg.lr, cfg.beta1, 0, 1);
+    }
   }, kBandwidthTarget);
 }
 
 }  // namespace
 
 void kernel_benchmarks(Suite& s) {
-  using kernels::ConvSpec;
-  // The small preset: 12 views of 2 objects folded into the batch, 64 px trunk; 22 fused pairs.
-  const ConvCase convs[] = {
-      {"small", ConvSpec::conv2d(3, 1, 1), {24, 64, 32, 32}, 64},
-      {"small", ConvSpec::conv2d(3, 1, 0), {24, 64, 16, 16}, 64},
-      {"small", ConvSpec::conv3d(4, 1, 2), {22, 32, 16, 16, 16}, 64},
-      {"small", ConvSpec::conv3d(3, 1, 1), {22, 9, 32, 32, 32}, 16},
-      {"small", ConvSpec::conv_transpose3d(4, 2, 1), {24, 256, 2, 2, 2}, 64},
-      {"small", ConvSpec::conv_transpose3d(4, 2, 1), {22, 128, 4, 4, 4}, 64},
-      {"paper", ConvSpec::conv2d(3, 1, 1), {1, 64, 224, 224}, 64},
-      {"paper", ConvSpec::conv2d(3, 1, 1), {1, 256, 56, 56}, 256},
-      {"paper", ConvSpec::conv2d(3, 1, 0), {1, 512, 28, 28}, 512},
-      {"paper", ConvSpec::conv3d(4, 1, 2), {1, 64, 8, 8, 8}, 128},
-      {"paper", ConvSpec::conv_transpose3d(4, 2, 1), {1, 2048, 2, 2, 2}, 512},
-      {"paper", ConvSpec::conv_transpose3d(4, 2, 1), {1, 128, 8, 8, 8}, 32},
-  };
-  for (const ConvCase& c : convs) {
-    const std::string name = c.spec.transposed ? "conv_transpose3d" : c.spec.dims == 2 ? "conv2d" : "conv3d";
-    if (!s.wanted(name, {"forward", "backward_data", "backward_weight"})) continue;
-    try {
-      conv_bench(s, c);
-    } catch (const Error& e) {  // planning it already needs more than the device allows
-      s.skip(name, "all", std::string(c.preset) + " " + c.spec.describe() + " " + shape_string(c.input), e.what());
-    }
+  const bool convs = s.wanted("conv2d", {"forward", "backward_data", "backward_weight"}) ||
+                     s.wanted("conv3d", {"forward", "backward_data", "backward_weight"}) ||
+                     s.wanted("conv_transpose3d", {"forward", "backward_data", "backward_weight"});
+  // The small preset's model at its batch (11 views of each sample folded into the trunk's and
+  // the decoder's batch, 11 pairs into the refiner's), every layer shape it has.
+  const model::ModelConfig small = model::preset("small");
+  const ModelShapes m = model_shapes(s.context(), small, small.training.batch, false);
+  for (const auto& c : m.convs)
+    if (convs) conv_bench(s, {"small", c.spec, c.input, c.cout});
+  // The paper preset's convolutions at batch 1. Built with two views for the device memory: no
+  // convolution's shape depends on the view count.
+  if (convs) {
+    model::ModelConfig paper = model::preset("paper");
+    paper.views = 2;
+    for (const auto& c : model_shapes(s.context(), paper, 1, true).convs) conv_bench(s, {"paper", c.spec, c.input, c.cout});
   }
-  linear_bench(s, "small", 22, 8192, 2048);  // the refiner's bottleneck over 22 fused pairs
-  linear_bench(s, "paper", 1, 8192, 2048);
-  // The bandwidth-bound ops on the small preset's activations (22 images or pairs folded in).
-  using kernels::Act;
-  for (Act a : {Act::Relu, Act::LeakyRelu, Act::Elu, Act::Sigmoid}) activation_bench(s, a, {22, 64, 32, 32});
-  batchnorm_bench(s, "batchnorm2d", {22, 64, 32, 32}, Act::Elu);
-  batchnorm_bench(s, "batchnorm3d", {22, 16, 32, 32, 32}, Act::LeakyRelu);
-  maxpool_bench(s, "maxpool2d", {22, 64, 30, 30}, 3);
-  maxpool_bench(s, "maxpool3d", {22, 32, 32, 32, 32}, 2);
-  softmax_bench(s, {11, 2, 32, 32, 32}, 1);  // fusion: scores across the two views of each pair
-  loss_bench(s, 2, 11, 32768);
-  adam_bench(s, {1728, 36864, 73728, 147456, 294912, 589824, 1048576, 2097152});
+  for (const auto& l : m.linears) linear_bench(s, "small", l.batch, l.in, l.out);
+  for (const auto& a : m.activations) activation_bench(s, a.act, a.shape);
+  for (const auto& b : m.batchnorms) batchnorm_bench(s, b.shape, b.act);
+  for (const auto& p : m.pools) maxpool_bench(s, p.input, p.kernel, p.stride, p.padding);
+  // The kernels the modules call between layers, on the small preset's tensors: N views (or
+  // pairs) of D^3 volumes, the decoder's last map of `map` channels.
+  const int64_t N = int64_t(small.training.batch) * small.views, D = small.voxel_dim, S = D * D * D, map = small.decoder.channels.back();
+  activation_bench(s, kernels::Act::Clamp01, {N, 1, D, D, D});  // the fusion's fused volumes
+  elementwise_bench(s, {N, map, D, D, D}, {N, 1, D, D, D});      // the decoder's gradient sum; the refiner's halving
+  concat_bench(s, {N, map, D, D, D}, 1);                          // the decoder's map and coarse volume
+  softmax_bench(s, {2, N, S}, 0);                                 // the fusion: scores across the two views of each pair
+  loss_bench(s, small.training.batch, small.views, S);
+  optimizer_bench(s, kernels::OptimizerConfig::Adam, m.parameters);
+  optimizer_bench(s, kernels::OptimizerConfig::Sgd, m.parameters);
+  random_bench(s, *std::max_element(m.parameters.begin(), m.parameters.end()));  // initialising the largest weight
 }
 
 }  // namespace nvs::bench

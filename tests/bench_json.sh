@@ -7,7 +7,7 @@ bench=$1
 out=$(mktemp) one=$(mktemp) none=$(mktemp)
 trap 'rm -f "$out" "$one" "$none"' EXIT
 "$bench" --runs 3 --filter 'empty_dispatch|fma_peak' --json "$out" || exit 1
-"$bench" --runs 1 --filter '^relu:forward$' --shape '^small 22x64x32x32$' --json "$one" || exit 1
+"$bench" --runs 1 --filter '^relu:forward$' --shape '^small 22x32x32x32$' --json "$one" || exit 1
 "$bench" --runs 1 --filter '^relu:' --shape 'no such shape' --json "$none" || exit 1
 python3 - "$out" "$one" "$none" <<'PY'
 import json, sys
@@ -21,7 +21,7 @@ for r in d["results"]:
     assert r["median_ms"] > 0
 d_one = json.load(open(sys.argv[2]))
 one, none = d_one["results"], json.load(open(sys.argv[3]))["results"]
-assert [(r["name"], r["pass"], r["shape"]) for r in one] == [("relu", "forward", "small 22x64x32x32")], one
+assert [(r["name"], r["pass"], r["shape"]) for r in one] == [("relu", "forward", "small 22x32x32x32")], one
 assert none == [], none
 if "llvmpipe" in d["device"]:
     assert all("target" not in r for r in d["results"]) and d["targets"] == {"rows": 0, "met": 0}, d

@@ -4,6 +4,7 @@
 // record_step on the file's images, voxels and base views; then p, every pair's reconstruction,
 // the loss, every parameter's gradient and every buffer after the step are compared with
 // PyTorch's (the tolerances below), and the batch norms' num_batches_tracked.
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <nlohmann/json.hpp>
@@ -95,6 +96,19 @@ TEST_CASE("The whole model's training step matches PyTorch's: p, reconstructions
     INFO(r.name << ": " << k->name);
     CHECK(double(k->value) == r.values("state_out." + k->name).at(0));
   }
+  // NvsModel::visit_modules builds the modules as the model does (nvs-bench reads their layers'
+  // shapes through it): the layers that are not containers hold the model's parameters.
+  std::vector<Shape> model_shapes, visited;
+  for (Parameter* p : c.params) model_shapes.push_back(p->value.shape());
+  NvsModel::visit_modules(context(), config, int(base.size()), [&](Layer& l) {
+    if (dynamic_cast<Sequential*>(&l) || dynamic_cast<Composite*>(&l)) return;
+    std::vector<Parameter*> params, buffers;
+    l.collect("", params, buffers);
+    for (Parameter* p : params) visited.push_back(p->value.shape());
+  });
+  std::sort(model_shapes.begin(), model_shapes.end());
+  std::sort(visited.begin(), visited.end());
+  CHECK(visited == model_shapes);
   std::printf("nvs_model_tiny (%lld parameters in %zu tensors, loss %.6f): max |engine - torch| p %.1e, reconstructions %.1e, loss %.1e, "
               "buffers %.1e; param grads %.1e of their tensor's largest (worst %s), %d zero-but-rounding tensors at most %.1e of the "
               "largest gradient\n",

@@ -18,6 +18,7 @@ class Activation : public Layer {
   std::string describe() const override;
   const Tensor& forward(Recorder& rec, const Tensor& x) override;
   const Tensor& backward(Recorder& rec, const Tensor& gy) override;
+  kernels::Act act() const { return act_; }
 
  private:
   Shape shape_;

@@ -26,6 +26,8 @@ class BatchNorm : public Layer {
   void collect_counters(const std::string& prefix, std::vector<Counter*>& counters) override;
   int module_count() const override { return act_ == kernels::Act::Identity ? 1 : 2; }
 
+  const kernels::BatchNorm& kernel() const { return bn_; }
+  kernels::Act act() const { return act_; }
   Parameter& weight() { return weight_; }
   Parameter& bias() { return bias_; }
   Parameter& running_mean() { return running_mean_; }

@@ -18,6 +18,10 @@ class Composite : public Layer {
   void collect_counters(const std::string& prefix, std::vector<Counter*>& counters) override {
     for (auto& [name, part] : parts_) part->collect_counters(prefix + name, counters);
   }
+  void visit(const std::function<void(Layer&)>& f) override {
+    f(*this);
+    for (const auto& part : parts_) part.second->visit(f);
+  }
   void set_training(bool on) override {
     Layer::set_training(on);
     for (auto& part : parts_) part.second->set_training(on);

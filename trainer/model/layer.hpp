@@ -7,6 +7,7 @@
 // ("0.weight", "1.running_mean"), so that checkpoints load in PyTorch and PyTorch weights load
 // here by name.
 #include <cstdint>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -85,6 +86,10 @@ class Layer {
   // How many entries of a PyTorch nn.Sequential this layer stands for: a batch norm with a
   // fused activation is nn.BatchNorm followed by the activation module, two indices.
   virtual int module_count() const { return 1; }
+
+  // Calls f on this layer and, for a container, on every layer inside it, depth first in
+  // build order: what a model is made of, for benchmarks of its exact shapes.
+  virtual void visit(const std::function<void(Layer&)>& f) { f(*this); }
 
   // Training or eval mode (batch norm's statistics); containers pass it to their children.
   virtual void set_training(bool on) { training_ = on; }

@@ -16,6 +16,8 @@ class Linear : public Layer {
   const Tensor& backward(Recorder& rec, const Tensor& gy) override;
   void collect(const std::string& prefix, std::vector<Parameter*>& params, std::vector<Parameter*>& buffers) override;
 
+  const kernels::Linear& kernel() const { return linear_; }
+  int64_t batch() const { return in_shape_[0]; }
   Parameter& weight() { return weight_; }
   Parameter& bias() { return bias_; }
 

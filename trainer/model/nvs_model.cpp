@@ -64,6 +64,28 @@ NvsModel::NvsModel(Context& ctx, const ModelConfig& c, int batch, int max_seen)
 
 const Tensor& NvsModel::reconstructions() const { return refiner_.output(); }
 
+void NvsModel::visit_modules(Context& ctx, const ModelConfig& c, int batch, const std::function<void(Layer&)>& f) {
+  const int64_t n = int64_t(checked_batch(c, batch)) * (c.mode == Mode::Nvs ? c.views : 2);  // views or pairs
+  Shape features, raw;
+  {
+    Encoder encoder(ctx, {n, 3, c.image_size, c.image_size}, c.trunk);
+    encoder.visit(f);
+    features = encoder.output_shape();
+  }
+  if (c.mode == Mode::Nvs) NvsHead(ctx, Shape{batch, features[1], 8, 8}, c.nvs_head.channels, c.nvs_head.fc_hidden, c.views).visit(f);
+  {
+    Decoder decoder(ctx, features, c.decoder.channels);
+    decoder.visit(f);
+    raw = decoder.output_shape();
+  }
+  {
+    Sequential scores(ctx, raw);
+    build_score_net(scores, c.fusion.channels);
+    scores.visit(f);
+  }
+  Refiner(ctx, volume_of(n, c.voxel_dim), c.refiner.channels, c.refiner.fc_hidden).visit(f);
+}
+
 void NvsModel::set_training(bool on) {
   encoder_.set_training(on);
   if (head_) head_->set_training(on);

@@ -66,6 +66,12 @@ class NvsModel {
   const std::vector<Parameter*>& buffers() const { return buffers_; }
   const std::vector<Counter*>& counters() const { return counters_; }
   void set_training(bool on);
+  // Builds each module of the model for config c at `batch` samples alone, in turn, with the
+  // input shape the model gives it, and visits its layers (Layer::visit): the trunk, NVS-Net,
+  // the decoder, the fusion's score net, the refiner. What the model is made of, without ever
+  // holding all of it (the paper's does not fit in lavapipe's heap beside a benchmark). The
+  // fusion's weighting and the loss are kernels, not layers.
+  static void visit_modules(Context& ctx, const ModelConfig& c, int batch, const std::function<void(Layer&)>& f);
 
  private:
   Mode mode_;

@@ -14,6 +14,10 @@ class MaxPool : public Layer {
   std::string describe() const override;
   const Tensor& forward(Recorder& rec, const Tensor& x) override;
   const Tensor& backward(Recorder& rec, const Tensor& gy) override;
+  const kernels::MaxPool& kernel() const { return pool_; }
+  int kernel_size() const { return kernel_; }
+  int stride() const { return stride_; }
+  int padding() const { return padding_; }
 
  private:
   int kernel_, stride_, padding_;

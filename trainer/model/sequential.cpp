@@ -46,6 +46,11 @@ void Sequential::collect_counters(const std::string& prefix, std::vector<Counter
   for (auto& [name, layer] : children_) layer->collect_counters(prefix + name + ".", counters);
 }
 
+void Sequential::visit(const std::function<void(Layer&)>& f) {
+  f(*this);
+  for (const auto& [name, layer] : children_) layer->visit(f);
+}
+
 void Sequential::set_training(bool on) {
   Layer::set_training(on);
   for (auto& [name, layer] : children_) layer->set_training(on);

@@ -34,6 +34,7 @@ class Sequential : public Layer {
   const Tensor& backward(Recorder& rec, const Tensor& gy) override;
   void collect(const std::string& prefix, std::vector<Parameter*>& params, std::vector<Parameter*>& buffers) override;
   void collect_counters(const std::string& prefix, std::vector<Counter*>& counters) override;
+  void visit(const std::function<void(Layer&)>& f) override;
   void set_training(bool on) override;
 
   size_t size() const { return children_.size(); }
