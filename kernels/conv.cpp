@@ -65,6 +65,16 @@ TexelBlock texel_block(int64_t M, int64_t N, int64_t K, bool trans_a, uint32_t s
     const uint32_t tm = trans_a ? (tg <= 2 ? 128 : 32) : (tg <= 2 ? 32 : 16);
     return {8, 1, tm, tg, true};
   }
+  // Few rows and few columns over a long K, as in the weight passes of layers with few output
+  // channels and few input taps (the fusion's and the refiner's at 32^3, the decoder's last
+  // 1x1, the trunk's first layer): K split the same way, an invocation every column of its rows
+  // when that is at most 512 accumulators. With lanes along N their 64-column blocks computed 1
+  // of 64 columns for the decoder's 8 -> 1 (76.5 -> 11.5-15.0 ms); 22x3x64^2 -> 16 took 24.2
+  // against 5.1, the fusion's 2 -> 1 40 against 14-18 (bench/RESULTS.md). With 972 or more
+  // accumulators (the fusion's 9 -> 4) it was no faster.
+  const int64_t tm_small = M <= 4 ? 4 : M <= 8 ? 8 : 16;
+  if (subgroup == 8 && K >= 1024 && M <= 16 && tm_small * ((N + 3) / 4 * 4) <= 512)
+    return {8, 1, uint32_t(tm_small), uint32_t(N + 3) / 4, true};
   // 32 columns a workgroup when N is at most 32; 96 (TG 3) when 128 would compute at least 8/7
   // as many: the transposed convolutions from 2^3 have N = 192 (24 samples x 8 points), of which
   // 128-column rows computed 256. 32 x 32 blocks, one row of invocations a workgroup (256
@@ -78,8 +88,7 @@ TexelBlock texel_block(int64_t M, int64_t N, int64_t K, bool trans_a, uint32_t s
     if (7 * padded(256) <= 8 * padded(32 * tg)) return {8, 1, 32, 8};
     return {8, 4, 32, tg};
   }
-  const uint32_t tm = M <= 4 ? 4 : M <= 8 ? 8 : 16;
-  return {N <= 64 ? 2u : 8u, 1, tm, 8};
+  return {N <= 64 ? 2u : 8u, 1, uint32_t(tm_small), 8};
 }
 // The tiled variant's block (GPUs): 16 x 16 invocations over 64 x 64 outputs, K steps of 16.
 constexpr uint32_t kTiledLocal = 16, kTiledBlock = 64, kTiledK = 16;
