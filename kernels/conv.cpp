@@ -72,7 +72,11 @@ TexelBlock texel_block(int64_t M, int64_t N, int64_t K, bool trans_a, uint32_t s
   // of 64 columns for the decoder's 8 -> 1 (76.5 -> 11.5-15.0 ms); 22x3x64^2 -> 16 took 24.2
   // against 5.1, the fusion's 2 -> 1 40 against 14-18 (bench/RESULTS.md). With 972 or more
   // accumulators (the fusion's 9 -> 4) it was no faster.
-  const int64_t tm_small = M <= 4 ? 4 : M <= 8 ? 8 : 16;
+  // Rows an invocation for M <= 16: one or two rows as they are where A is read by rows (the
+  // fusion's last layers and the decoder's 1x1 to one channel computed 4 rows for 1 or 2:
+  // their forwards 10-18% and weight passes 7-30% slower, bench/RESULTS.md), else 4, 8 or 16
+  // (A stored K x M is read a texel of four rows at a time).
+  const int64_t tm_small = M <= 2 && !trans_a ? M : M <= 4 ? 4 : M <= 8 ? 8 : 16;
   if (subgroup == 8 && K >= 1024 && M <= 16 && tm_small * ((N + 3) / 4 * 4) <= 512)
     return {8, 1, uint32_t(tm_small), uint32_t(N + 3) / 4, true};
   // 32 columns a workgroup when N is at most 32; 96 (TG 3) when 128 would compute at least 8/7

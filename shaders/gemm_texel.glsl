@@ -24,7 +24,8 @@ WIDE_WORDS_VIEW(2, Cbuf16, C16)
 // The register block: TM rows x 4 TG columns of C per invocation. Larger than the register
 // file, but on lavapipe the spilled accumulators cost less than the texel gathers a bigger
 // block saves: 32 x 32 measured fastest here, then 32 x 16 (bench/RESULTS.md).
-layout(constant_id = 4) const int TM = 32;  // a multiple of 4
+layout(constant_id = 4) const int TM = 32;  // a multiple of 4 with TRANS_A, else also 1 or 2
+const int TM4 = (TM + 3) / 4;  // texels of a column of A's rows with TRANS_A
 layout(constant_id = 5) const int TG = 4;
 // LANES_K: the lanes along x (a whole subgroup: the host takes it only where the workgroup's
 // x is the subgroup size) share their rows and columns and split K, lane lx taking steps lx,
@@ -67,7 +68,7 @@ void store_c8(int col, int m, vec4 v, vec4 w) {
 // The texel index of A texel t of step j, at texel s (k = 4 s) of op(B); a macro, as arrays
 // passed to functions come out of glslang as invalid SPIR-V once their sizes are specialization
 // constants.
-#define A_TEXEL(t) (a_offset() / 4 + (TRANS_A ? min(k + (t) / (TM / 4), p.K - 1) * lda4 + acol[(t) % (TM / 4)] : arow[t] + (A_DENSE ? j : s)))
+#define A_TEXEL(t) (a_offset() / 4 + (TRANS_A ? min(k + (t) / TM4, p.K - 1) * lda4 + acol[(t) % TM4] : arow[t] + (A_DENSE ? j : s)))
 
 void main() {
   const int lx = int(gl_LocalInvocationID.x), ly = int(gl_LocalInvocationID.y);
@@ -83,9 +84,9 @@ void main() {
   // Load addresses, clamped into the matrices: rows and columns past M and N only feed
   // results that are never stored.
   int arow[TM];  // !TRANS_A: texel of (m_i, 0)
-  int acol[TM / 4];  // TRANS_A: texel column of rows m0 + 4j .. m0 + 4j + 3
+  int acol[TM4];  // TRANS_A: texel column of rows m0 + 4j .. m0 + 4j + 3
   [[unroll]] for (int i = 0; i < TM; ++i) arow[i] = min(m0 + i, p.M - 1) * lda4;
-  [[unroll]] for (int j = 0; j < TM / 4; ++j) acol[j] = min(m0 / 4 + j, (p.M - 1) / 4);
+  [[unroll]] for (int j = 0; j < TM4; ++j) acol[j] = min(m0 / 4 + j, (p.M - 1) / 4);
   int ncol[TG];  // first column of each group
   [[unroll]] for (int g = 0; g < TG; ++g)
     ncol[g] = n0 + (C_PAIRS ? (g / 2) * lanes_n * 8 + lane_n * 8 + (g % 2) * 4 : g * lanes_n * 4 + lane_n * 4);
@@ -108,14 +109,14 @@ void main() {
     vec4 a[TM];     // a[i][c] = op(A)[m_i][k + c]
     vec4 b[4][TG];  // b[c][g] = op(B)[k + c][group g]
     // The TM A texels of this step: row t's (k..k+3) without TRANS_A; with it, row
-    // k + t / (TM / 4) of the stored K x M matrix, columns m0 + 4 (t % (TM / 4)) .. + 3.
+    // k + t / TM4 of the stored K x M matrix, columns m0 + 4 (t % TM4) .. + 3.
     vec4 at[TM];
     [[unroll]] for (int t = 0; t < TM; ++t) at[t] = texelFetch(A, A_TEXEL(t));
     if (!TRANS_A) {
       [[unroll]] for (int i = 0; i < TM; ++i) a[i] = at[i];
     } else {
-      [[unroll]] for (int c = 0; c < 4; ++c)[[unroll]] for (int j = 0; j < TM / 4; ++j) {
-        vec4 t = at[c * (TM / 4) + j];
+      [[unroll]] for (int c = 0; c < 4; ++c)[[unroll]] for (int j = 0; j < TM4; ++j) {
+        vec4 t = at[c * TM4 + j];
         a[4 * j][c] = t.x;
         a[4 * j + 1][c] = t.y;
         a[4 * j + 2][c] = t.z;
