@@ -1,7 +1,7 @@
 #pragma once
 // The distinct kernel shapes a preset's model runs, read off the layers its builder makes
-// (NvsModel::visit), so that the kernel benchmarks time what training runs and follow the
-// presets when they change.
+// (NvsModel::visit_modules), so that the kernel benchmarks time what training runs and follow
+// the presets when they change.
 #include <vector>
 
 #include "engine/context.hpp"
@@ -37,7 +37,7 @@ struct ModelShapes {
   std::vector<Pool> pools;
   std::vector<Activation> activations;
   std::vector<BatchNorm> batchnorms;
-  std::vector<int64_t> parameters;  // each trainable parameter's size, as the optimizer sees them
+  std::vector<int64_t> parameters;  // each parameter's size (not the buffers), as the optimizer sees them
 };
 
 // The model of config c at `batch` samples, each kind of layer's shapes once, in build order.
