@@ -1,5 +1,6 @@
 #include "engine/error.hpp"
 #include "engine/recorder.hpp"
+#include "kernels/activation.hpp"
 #include "kernels/elementwise.hpp"
 #include "kernels/reference.hpp"
 #include "support.hpp"
@@ -50,20 +51,23 @@ TEST_CASE("copy2d pads and places blocks", "[kernels][elementwise]") {
   CHECK_THROWS_WITH(kernels::copy2d(rec, src, dst, {4, 8, 3, 5, 5, 8, 0, 2, 0}), Catch::Contains("copy2d: block reaches past"));
 }
 
-TEST_CASE("add, mul and axpy against the CPU", "[kernels][elementwise]") {
+TEST_CASE("add, mul, scale and axpy against the CPU", "[kernels][elementwise]") {
   Context& ctx = test::context();
   for (int64_t n : kSizes) {
     auto x = test::random_values(size_t(n), 1), y = test::random_values(size_t(n), 2);
     Tensor X = Tensor::from(ctx, {n}, x), Y = Tensor::from(ctx, {n}, y), S = Tensor::empty(ctx, {n}), P = Tensor::empty(ctx, {n});
+    Tensor H = Tensor::empty(ctx, {n});
     Recorder rec(ctx);
     kernels::add(rec, X, Y, S);
     kernels::mul(rec, X, Y, P);
+    kernels::scale(rec, 0.5f, X, H);
     kernels::axpy(rec, -0.75f, X, Y);
     rec.run();
-    auto s = S.download(), p = P.download(), a = Y.download();
+    auto s = S.download(), p = P.download(), h = H.download(), a = Y.download();
     for (size_t i = 0; i < size_t(n); ++i) {
       CHECK(s[i] == x[i] + y[i]);
       CHECK(p[i] == x[i] * y[i]);
+      CHECK(h[i] == 0.5f * x[i]);
       CHECK(a[i] == Approx(std::fma(-0.75f, x[i], y[i])).margin(1e-7));
     }
   }

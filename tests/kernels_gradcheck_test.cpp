@@ -201,10 +201,10 @@ TEST_CASE("Activation, clamp, scale, add, softmax and concat gradients match fin
   {
     Input x = make_input("x", {40}, test::random_values(40, 3));
     const std::vector<float> gy = test::random_values(40, 4);
-    Tensor Y = Tensor::empty(ctx, {40});
-    std::vector<float> g(gy.size());
-    for (size_t i = 0; i < g.size(); ++i) g[i] = -0.7f * gy[i];  // the backward of a scale, on the host
-    x.grad.upload(g);
+    Tensor Y = Tensor::empty(ctx, {40}), GY = Tensor::from(ctx, {40}, gy);
+    Recorder rec(ctx);
+    scale(rec, -0.7f, GY, x.grad);  // the backward of a scale is the same scale of gy
+    rec.run();
     gradcheck("scale", {&x}, [&](Recorder& r) { scale(r, -0.7f, x.device, Y); }, Y, gy, 0.05f);
   }
   for (int axis : {0, 1, 2}) {
@@ -229,14 +229,11 @@ TEST_CASE("Activation, clamp, scale, add, softmax and concat gradients match fin
   {
     Input a = make_input("a", {2, 3, 4}, test::random_values(24, 7)), b = make_input("b", {2, 2, 4}, test::random_values(16, 8));
     const std::vector<float> gy = test::random_values(40, 9);
-    Tensor Y = Tensor::empty(ctx, {2, 5, 4});
-    std::vector<float> ga, gb;  // the backward of a concatenation is its slices, on the host
-    for (int n = 0; n < 2; ++n) {
-      ga.insert(ga.end(), gy.begin() + n * 20, gy.begin() + n * 20 + 12);
-      gb.insert(gb.end(), gy.begin() + n * 20 + 12, gy.begin() + n * 20 + 20);
-    }
-    a.grad.upload(ga);
-    b.grad.upload(gb);
+    Tensor Y = Tensor::empty(ctx, {2, 5, 4}), GY = Tensor::from(ctx, {2, 5, 4}, gy);
+    Recorder rec(ctx);
+    slice_channels(rec, GY, 0, a.grad);  // the backward of a concatenation is its slices, as the decoder takes them
+    slice_channels(rec, GY, 3, b.grad);
+    rec.run();
     gradcheck("concat", {&a, &b}, [&](Recorder& r) { concat_channels(r, {a.device, b.device}, Y); }, Y, gy, 0.05f);
   }
 }

@@ -399,6 +399,36 @@ TEST_CASE("Bandwidth-bound kernels refuse bad shapes before recording", "[kernel
   CHECK(rec.dispatches() == 0);
 }
 
+// The passes' operands against the shapes each op was planned for: every mismatch is refused,
+// naming the op, before anything is recorded.
+TEST_CASE("Pooling, linear, loss, optimizer and channel kernels refuse mismatched operands before recording", "[kernels][ops]") {
+  Context& ctx = test::context();
+  Recorder rec(ctx);
+  auto t = [&](const Shape& s) { return Tensor::empty(ctx, s); };
+  MaxPool pool(ctx, {2, 3, 4, 4}, {1, 2, 2});
+  CHECK_THROWS_WITH(pool.forward(rec, t({2, 3, 4, 5}), t({2, 3, 2, 2})), Catch::Contains("maxpool forward: input is 2x3x4x5, expected 2x3x4x4"));
+  CHECK_THROWS_WITH(pool.forward(rec, t({2, 3, 4, 4}), t({2, 3, 2, 3})), Catch::Contains("maxpool forward: output is 2x3x2x3, expected 2x3x2x2"));
+  CHECK_THROWS_WITH(pool.backward(rec, t({2, 3, 2, 3}), t({2, 3, 4, 4})), Catch::Contains("maxpool backward: output gradient is 2x3x2x3, expected 2x3x2x2"));
+  Linear lin(ctx, 2, 5, 3);
+  CHECK_THROWS_WITH(lin.forward(rec, t({2, 4}), t({3, 5}), t({3}), t({2, 3})), Catch::Contains("linear forward: input is 2x4, expected 2x5"));
+  CHECK_THROWS_WITH(lin.forward(rec, t({2, 5}), t({3, 4}), t({3}), t({2, 3})), Catch::Contains("linear forward: weight is 3x4, expected 3x5"));
+  CHECK_THROWS_WITH(lin.backward_data(rec, t({2, 4}), t({3, 5}), t({2, 5})), Catch::Contains("linear backward_data: output gradient is 2x4, expected 2x3"));
+  CHECK_THROWS_WITH(lin.backward_weight(rec, t({2, 5}), t({2, 3}), t({3, 4}), t({3})), Catch::Contains("linear backward_weight: weight is 3x4, expected 3x5"));
+  CHECK_THROWS_WITH(bce(rec, t({2, 5}), t({2, 4}), t({1}), t({2, 5})), Catch::Contains("bce: t is 2x4, expected 2x5"));
+  CHECK_THROWS_WITH(Optimizer(ctx, OptimizerConfig{}, {{t({4}), t({5})}}), Catch::Contains("optimizer: parameter 4 and gradient 5 differ"));
+  CHECK_THROWS_WITH(scale(rec, 2.0f, t({4}), t({5})), Catch::Contains("scale: shapes 4 and 5 differ in size"));
+  CHECK_THROWS_WITH(concat_channels(rec, {t({2, 3, 4}), t({2, 1, 4})}, t({2, 5, 4})), Catch::Contains("concat_channels: inputs have 4 channels, output 2x5x4"));
+  CHECK_THROWS_WITH(concat_channels(rec, {t({2, 3, 4}), t({1, 1, 4})}, t({2, 4, 4})), Catch::Contains("concat_channels: 1x1x4 at channel 3 does not fit 2x4x4"));
+  CHECK_THROWS_WITH(slice_channels(rec, t({2, 3, 4}), 2, t({2, 2, 4})), Catch::Contains("slice_channels: 2x2x4 at channel 2 does not fit 2x3x4"));
+  CHECK(rec.dispatches() == 0);
+  BatchNorm bn(ctx, {2, 3, 4, 4});  // its backward needs a forward: recorded, then the refusal records nothing more
+  const Tensor c3 = t({3}), x = t({2, 3, 4, 4});
+  bn.forward(rec, x, c3, c3, c3, c3, x, true);
+  const size_t recorded = rec.dispatches();
+  CHECK_THROWS_WITH(bn.backward(rec, x, x, t({2, 3, 4, 5}), x, c3, c3), Catch::Contains("batchnorm backward"));
+  CHECK(rec.dispatches() == recorded);
+}
+
 TEST_CASE("fast_div's multiply-and-shift constants divide every 31-bit number exactly", "[kernels][ops]") {
   std::mt19937 rng(7);
   std::vector<uint32_t> divisors;
