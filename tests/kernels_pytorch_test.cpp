@@ -102,7 +102,7 @@ TEST_CASE("Convolutions and linear layers agree with PyTorch", "[kernels][pytorc
 
 TEST_CASE("Max pooling agrees with PyTorch", "[kernels][pytorch]") {
   Context& ctx = test::context();
-  for (const char* name : {"maxpool2d_k3", "maxpool2d_k2s2p1", "maxpool3d_k2"}) {
+  for (const char* name : {"maxpool2d_k3", "maxpool2d_k2s2p1", "maxpool3d_k2", "maxpool2d_k2"}) {
     Case c(name);
     MaxPool pool(ctx, c.shape("x"), axes(c.meta_int("kernel")), axes(c.meta_int("stride")), axes(c.meta_int("padding")));
     REQUIRE(pool.output_shape() == c.shape("out"));
@@ -118,7 +118,7 @@ TEST_CASE("Max pooling agrees with PyTorch", "[kernels][pytorch]") {
 
 TEST_CASE("Batch norm in training and eval mode agrees with PyTorch", "[kernels][pytorch]") {
   Context& ctx = test::context();
-  for (const char* name : {"batchnorm2d_train", "batchnorm2d_eval", "batchnorm3d_train"}) {
+  for (const char* name : {"batchnorm2d_train", "batchnorm2d_eval", "batchnorm3d_train", "batchnorm3d_eval"}) {
     Case c(name);
     const bool training = c.meta_int("training") != 0;
     const Shape& xs = c.shape("x");
@@ -170,6 +170,45 @@ TEST_CASE("Activations, clamp and softmax agree with PyTorch", "[kernels][pytorc
     check_close(c, "out", Y, kSumAtol, kSumRtol);
     check_close(c, "grad_x", GX, kSumAtol, kSumRtol);
   }
+}
+
+// The backward of add passes grad_out to both inputs as it is, and that of a concatenation is
+// its slices, which the decoder takes with slice_channels.
+TEST_CASE("Add, scale, concat and the slices of its gradient agree with PyTorch", "[kernels][pytorch]") {
+  Context& ctx = test::context();
+  {
+    Case c("add");
+    Tensor Y = Tensor::empty(ctx, c.shape("out"));
+    Recorder rec(ctx);
+    add(rec, c.device("x"), c.device("y"), Y);
+    rec.run();
+    check_close(c, "out", Y, kPointwiseAtol, kPointwiseRtol);
+    check_close(c, "grad_x", c.values("grad_out"), c.values("grad_x"), 0, 0);
+    check_close(c, "grad_y", c.values("grad_out"), c.values("grad_y"), 0, 0);
+  }
+  {
+    Case c("scale");
+    const float factor = c.meta_float("factor");
+    Tensor Y = Tensor::empty(ctx, c.shape("out")), GX = Tensor::empty(ctx, c.shape("x"));
+    Recorder rec(ctx);
+    scale(rec, factor, c.device("x"), Y);
+    scale(rec, factor, c.device("grad_out"), GX);
+    rec.run();
+    check_close(c, "out", Y, kPointwiseAtol, kPointwiseRtol);
+    check_close(c, "grad_x", GX, kPointwiseAtol, kPointwiseRtol);
+  }
+  Case c("concat");
+  REQUIRE(c.meta_int("dim") == 1);
+  Tensor Y = Tensor::empty(ctx, c.shape("out")), GA = Tensor::empty(ctx, c.shape("a")), GB = Tensor::empty(ctx, c.shape("b"));
+  Recorder rec(ctx);
+  concat_channels(rec, {c.device("a"), c.device("b")}, Y);
+  const Tensor GY = c.device("grad_out");
+  slice_channels(rec, GY, 0, GA);
+  slice_channels(rec, GY, c.shape("a")[1], GB);
+  rec.run();
+  check_close(c, "out", Y, 0, 0);  // copies are exact
+  check_close(c, "grad_a", GA, 0, 0);
+  check_close(c, "grad_b", GB, 0, 0);
 }
 
 TEST_CASE("The fused weighted BCE, plain BCE and IoU counts agree with PyTorch", "[kernels][pytorch]") {

@@ -149,6 +149,7 @@ def pools():
     pool("maxpool2d_k3", 2, (2, 3, 9, 11), 3)
     pool("maxpool2d_k2s2p1", 2, (2, 2, 7, 6), 2, stride=2, padding=1)
     pool("maxpool3d_k2", 3, (2, 3, 6, 6, 6), 2)
+    pool("maxpool2d_k2", 2, (2, 3, 9, 6), 2)  # the trunk's MaxPool2d(2), an odd side floored
 
 
 def batchnorms():
@@ -173,6 +174,7 @@ def batchnorms():
     bn("batchnorm2d_train", (4, 3, 5, 5), True)
     bn("batchnorm2d_eval", (4, 3, 5, 5), False)
     bn("batchnorm3d_train", (2, 4, 3, 4, 5), True)
+    bn("batchnorm3d_eval", (2, 4, 3, 4, 5), False)
 
 
 def activations():
@@ -196,6 +198,18 @@ def activations():
     uniform = lambda s: torch.rand(s) * 2 - 0.5
     x = away_from(uniform((100,)), [0.0, 1.0], 1e-3, uniform)
     with_grads("clamp01", {"x": x}, lambda x: torch.clamp(x, 0.0, 1.0), {"op": "clamp", "min": 0.0, "max": 1.0})
+
+
+def elementwise():
+    torch.manual_seed(hash_seed("add"))
+    with_grads("add", {"x": torch.randn(2, 3, 5), "y": torch.randn(2, 3, 5)}, lambda x, y: x + y, {"op": "add"})
+    torch.manual_seed(hash_seed("scale"))
+    with_grads("scale", {"x": torch.randn(41)}, lambda x: 0.5 * x, {"op": "scale", "factor": 0.5})
+    # The decoder's concatenation of its last map and the coarse volume; the gradients of its
+    # inputs are the slices of grad_out.
+    torch.manual_seed(hash_seed("concat"))
+    with_grads("concat", {"a": torch.randn(2, 3, 4, 5), "b": torch.randn(2, 1, 4, 5)}, lambda a, b: torch.cat([a, b], 1),
+               {"op": "concat", "dim": 1})
 
 
 def losses():
@@ -326,6 +340,7 @@ def main():
     pools()
     batchnorms()
     activations()
+    elementwise()
     losses()
     iou()
     optimizers()
