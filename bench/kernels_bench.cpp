@@ -223,24 +223,16 @@ void concat_bench(Suite& s, const Shape& a_shape, int64_t b_channels) {
             }, kBandwidthTarget);
 }
 
-// Philox fills for initialisation: normal(0, sigma) over the largest weight; the CPU loop
-// runs the same generator and Box-Muller, one block of four per four elements.
+// Philox fills for initialisation: normal(0, sigma) over the largest weight, against the CPU
+// reference of the same fill.
 void random_bench(Suite& s, int64_t n) {
   if (!s.wanted("random", "forward")) return;
   Context& ctx = s.context();
   Tensor T = Tensor::empty(ctx, {n});
   std::vector<float> t(static_cast<size_t>(n));
   time_pass(s, "random", "forward", "small " + std::to_string(n) + " normal", 0, kF * double(n),
-            [&](Recorder& rec) { kernels::random_normal(rec, T, 7, 1, 0.0f, 0.01f); }, "cpu_loop", [&] {
-              const auto u01 = [](uint32_t r) { return float((r >> 8) + 1) * (1.0f / 16777216.0f); };
-              for (int64_t i = 0; i < n; i += 4) {
-                const auto r = kernels::philox4x32({uint32_t(i / 4), 1, 0, 0}, {7, 0});
-                for (int j = 0; j < 2; ++j) {
-                  const float radius = std::sqrt(-2.0f * std::log(u01(r[size_t(2 * j)]))), angle = 6.2831853f * u01(r[size_t(2 * j + 1)]);
-                  for (int k = 0; k < 2 && i + 2 * j + k < n; ++k) t[size_t(i + 2 * j + k)] = 0.01f * radius * (k == 0 ? std::cos(angle) : std::sin(angle));
-                }
-              }
-            });
+            [&](Recorder& rec) { kernels::random_normal(rec, T, 7, 1, 0.0f, 0.01f); }, "cpu_loop",
+            [&] { kernels::random_fill_reference(t, 7, 1, true, 0.0f, 0.01f); });
 }
 
 void batchnorm_bench(Suite& s, const Shape& shape, kernels::Act a) {
@@ -384,11 +376,10 @@ void kernel_benchmarks(Suite& s) {
   // the decoder's batch, 11 pairs into the refiner's), every layer shape it has.
   const model::ModelConfig small = model::preset("small");
   const ModelShapes m = model_shapes(s.context(), small, small.training.batch, false);
-  for (const auto& c : m.convs)
-    if (convs) conv_bench(s, {"small", c.spec, c.input, c.cout});
   // The paper preset's convolutions at batch 1. Built with two views for the device memory: no
   // convolution's shape depends on the view count.
   if (convs) {
+    for (const auto& c : m.convs) conv_bench(s, {"small", c.spec, c.input, c.cout});
     model::ModelConfig paper = model::preset("paper");
     paper.views = 2;
     for (const auto& c : model_shapes(s.context(), paper, 1, true).convs) conv_bench(s, {"paper", c.spec, c.input, c.cout});

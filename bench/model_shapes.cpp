@@ -47,7 +47,6 @@ ModelShapes model_shapes(Context& ctx, const model::ModelConfig& c, int batch, b
     } else if (const auto* act = dynamic_cast<const model::Activation*>(&layer)) {
       add_once(m.activations, {act->act(), n(act->output_shape())}, [](auto& a, auto& b) { return a.act == b.act && a.shape == b.shape; });
     }
-    if (dynamic_cast<model::Sequential*>(&layer) || dynamic_cast<model::Composite*>(&layer)) return;  // their parts come next
     std::vector<model::Parameter*> params, buffers;
     layer.collect("", params, buffers);
     for (const model::Parameter* p : params) m.parameters.push_back(shape_numel(p->value.shape()));

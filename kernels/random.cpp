@@ -46,4 +46,20 @@ void kaiming_normal(Recorder& rec, const Tensor& w, int64_t fan_in, uint64_t see
   random_normal(rec, w, seed, stream, 0.0f, float(std::sqrt(2.0 / double(fan_in))));
 }
 
+void random_fill_reference(std::vector<float>& out, uint64_t seed, uint32_t stream, bool normal, float a, float b) {
+  const auto u01 = [](uint32_t bits) { return (float(bits >> 8) + 1.0f) * (1.0f / 16777216.0f); };  // in (0, 1]
+  for (size_t q = 0; 4 * q < out.size(); ++q) {
+    const auto r = philox4x32({uint32_t(q), stream, 0, 0}, {uint32_t(seed), uint32_t(seed >> 32)});
+    float v[4];
+    for (int w = 0; w < 4; ++w) v[w] = a + (b - a) * (u01(r[size_t(w)]) - 1.0f / 16777216.0f);
+    if (normal)
+      for (int j = 0; j < 2; ++j) {
+        const float radius = std::sqrt(-2.0f * std::log(u01(r[size_t(2 * j)]))), angle = 6.283185307179586f * u01(r[size_t(2 * j + 1)]);
+        v[2 * j] = a + b * radius * std::cos(angle);
+        v[2 * j + 1] = a + b * radius * std::sin(angle);
+      }
+    for (size_t w = 0; w < 4 && 4 * q + w < out.size(); ++w) out[4 * q + w] = v[w];
+  }
+}
+
 }  // namespace nvs::kernels

@@ -4,6 +4,7 @@
 // dispatch order. For initialisation and augmentation.
 #include <array>
 #include <cstdint>
+#include <vector>
 
 #include "engine/recorder.hpp"
 #include "engine/tensor.hpp"
@@ -18,5 +19,8 @@ void kaiming_normal(Recorder& rec, const Tensor& w, int64_t fan_in, uint64_t see
 
 // The CPU reference of the generator (shaders/philox.glsl).
 std::array<uint32_t, 4> philox4x32(std::array<uint32_t, 4> ctr, std::array<uint32_t, 2> key);
+// The CPU reference of a fill (shaders/random.comp): out[i] is element i of random_uniform(seed,
+// stream, a, b), or of random_normal(seed, stream, a, b) when normal.
+void random_fill_reference(std::vector<float>& out, uint64_t seed, uint32_t stream, bool normal, float a, float b);
 
 }  // namespace nvs::kernels

@@ -286,11 +286,9 @@ TEST_CASE("Philox on the device gives the Random123 known answers and the CPU ge
   random_normal(rec, Nn, 42, 0, 1.0f, 2.0f);
   rec.run();
   auto u = U.download(), u2 = U2.download(), nn = Nn.download();
-  for (int64_t i : {int64_t(0), int64_t(1), int64_t(5), n - 1}) {
-    auto r = kernels::philox4x32({uint32_t(i / 4), 3, 0, 0}, {0x89abcdefu, 0x01234567u});
-    const float unit = float(r[size_t(i % 4)] >> 8) * (1.0f / 16777216.0f);
-    CHECK(u[size_t(i)] == Approx(-2.0f + 7.0f * unit).margin(1e-6));
-  }
+  std::vector<float> want(static_cast<size_t>(n));
+  random_fill_reference(want, 0x123456789abcdefull, 3, false, -2.0f, 5.0f);
+  for (int64_t i : {int64_t(0), int64_t(1), int64_t(5), n - 1}) CHECK(u[size_t(i)] == Approx(want[size_t(i)]).margin(1e-6));
   double mu = 0, var = 0, umin = 1e9, umax = -1e9;
   for (float x : nn) mu += x;
   mu /= double(n);
@@ -313,14 +311,13 @@ TEST_CASE("Philox on the device gives the Random123 known answers and the CPU ge
   random_uniform(rec, odd, 9, 2, -1.0f, 1.0f);
   rec.run();
   auto ov = Big.download();
-  const auto cpu_u01 = [](uint32_t r) { return (float(r >> 8) + 1.0f) * (1.0f / 16777216.0f); };
-  for (int64_t i : {int64_t(0), int64_t(3), int64_t(4), int64_t(998), int64_t(1000), m - 1}) {
-    auto r = kernels::philox4x32({uint32_t(i / 4), 2, 0, 0}, {9, 0});
-    const size_t j = size_t(i % 4 / 2);
-    const double radius = std::sqrt(-2.0 * std::log(double(cpu_u01(r[2 * j])))), angle = 6.283185307179586 * cpu_u01(r[2 * j + 1]);
-    const double normal = 0.5 + 3.0 * radius * (i % 2 == 0 ? std::cos(angle) : std::sin(angle));
-    if (i < m - 1003) CHECK(wv[size_t(i)] == Approx(normal).margin(1e-4));
-    if (i < 1001) CHECK(ov[size_t(m - 1003 + i)] == Approx(-1.0f + 2.0f * (cpu_u01(r[size_t(i % 4)]) - 1.0f / 16777216.0f)).margin(1e-6));
+  std::vector<float> wn(static_cast<size_t>(m)), ou(1001);
+  random_fill_reference(wn, 9, 2, true, 0.5f, 3.0f);
+  random_fill_reference(ou, 9, 2, false, -1.0f, 1.0f);
+  for (size_t i = 0; i < wn.size(); ++i) {
+    INFO("element " << i);
+    CHECK(wv[i] == Approx(wn[i]).margin(1e-4));  // the device's log, sin and cos against the CPU's
+    if (i < ou.size()) CHECK(ov[size_t(m - 1003) + i] == Approx(ou[i]).margin(1e-6));
   }
   CHECK(ov[size_t(m - 1004)] == wv[size_t(m - 1004)]);  // outside the odd fill: untouched
   CHECK(ov[size_t(m - 2)] == wv[size_t(m - 2)]);

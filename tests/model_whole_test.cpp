@@ -97,11 +97,10 @@ TEST_CASE("The whole model's training step matches PyTorch's: p, reconstructions
     CHECK(double(k->value) == r.values("state_out." + k->name).at(0));
   }
   // NvsModel::visit_modules builds the modules as the model does (nvs-bench reads their layers'
-  // shapes through it): the layers that are not containers hold the model's parameters.
+  // shapes through it): the layers it visits hold the model's parameters.
   std::vector<Shape> model_shapes, visited;
   for (Parameter* p : c.params) model_shapes.push_back(p->value.shape());
   NvsModel::visit_modules(context(), config, int(base.size()), [&](Layer& l) {
-    if (dynamic_cast<Sequential*>(&l) || dynamic_cast<Composite*>(&l)) return;
     std::vector<Parameter*> params, buffers;
     l.collect("", params, buffers);
     for (Parameter* p : params) visited.push_back(p->value.shape());

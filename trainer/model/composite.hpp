@@ -19,7 +19,6 @@ class Composite : public Layer {
     for (auto& [name, part] : parts_) part->collect_counters(prefix + name, counters);
   }
   void visit(const std::function<void(Layer&)>& f) override {
-    f(*this);
     for (const auto& part : parts_) part.second->visit(f);
   }
   void set_training(bool on) override {

@@ -87,8 +87,8 @@ class Layer {
   // fused activation is nn.BatchNorm followed by the activation module, two indices.
   virtual int module_count() const { return 1; }
 
-  // Calls f on this layer and, for a container, on every layer inside it, depth first in
-  // build order: what a model is made of, for benchmarks of its exact shapes.
+  // Calls f on this layer or, for a container, on every layer inside it that is not a container
+  // itself, in build order: what a model is made of, for benchmarks of its exact shapes.
   virtual void visit(const std::function<void(Layer&)>& f) { f(*this); }
 
   // Training or eval mode (batch norm's statistics); containers pass it to their children.

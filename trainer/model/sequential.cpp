@@ -47,7 +47,6 @@ void Sequential::collect_counters(const std::string& prefix, std::vector<Counter
 }
 
 void Sequential::visit(const std::function<void(Layer&)>& f) {
-  f(*this);
   for (const auto& [name, layer] : children_) layer->visit(f);
 }
 
