@@ -5,8 +5,7 @@
 
 namespace nvs::kernels {
 
-constexpr uint32_t kApplyLocal = 256;   // invocations per workgroup of batchnorm_apply.comp's split plan
-constexpr uint32_t kChannelLocal = 64;  // and of its per-channel plan
+constexpr uint32_t kApplyLocal = 256;  // invocations per workgroup of batchnorm_apply.comp's split plan (the per-channel plan's: channel_local())
 
 BatchNorm::BatchNorm(Context& ctx, const Shape& input, Act act, float act_param, float eps, float momentum, BnPlan plan)
     : shape_(input), act_(act), act_param_(act_param), eps_(eps), momentum_(momentum) {
@@ -120,7 +119,7 @@ void BatchNorm::apply(Recorder& rec, bool backward, const Tensor& x, const Tenso
   in.kinds.insert(in.kinds.end(), k.args.size(), BindingKind::Storage);
   in.args.insert(in.args.end(), {st4.arg, ao.arg});
   in.args.insert(in.args.end(), k.args.begin(), k.args.end());
-  const uint32_t local = per_channel ? kChannelLocal : kApplyLocal;
+  const uint32_t local = per_channel ? channel_local(ctx) : kApplyLocal;
   const bool whole = v4 && in.span.spatial % 4 == 0;
   const std::string name = std::string("batchnorm_") + act_name(act_) + (backward ? (trained_ ? "_backward_train" : "_backward_eval") : "_forward") +
                            (per_channel ? "_per_channel" : "") + (whole ? "_vec4_whole" : v4 ? "_vec4" : "");

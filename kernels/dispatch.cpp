@@ -16,6 +16,10 @@ const Pipeline& pipeline(Context& ctx, const std::string& shader, const std::str
   return ctx.pipelines().get({name, shaders::spirv(store64 ? wide : shader), std::move(bindings), std::move(spec), push_bytes});
 }
 
+uint32_t channel_local(const Context& ctx) {
+  return ctx.profile().type == DeviceType::Cpu ? std::max(ctx.profile().subgroup_size, 1u) : 64u;
+}
+
 Grid grid_1d(Context& ctx, uint64_t invocations, uint32_t local) {
   uint64_t groups = (invocations + local - 1) / local;
   const uint64_t max_x = ctx.profile().max_workgroup_count[0];

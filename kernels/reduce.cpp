@@ -35,12 +35,11 @@ void channel_reduce(Recorder& rec, const char* op, int mode, const Tensor& x, co
   const Access out_access = beta == 0.0f ? Access::Write : Access::ReadWrite;
   AlignedArg g0 = aligned_arg(s0, out_access), g1 = aligned_arg(s1 ? *s1 : s0, out_access);
   ChannelPush p{in.span, scale, beta, int32_t(gm.offset), int32_t(g0.offset), int32_t(g1.offset)};
-  constexpr uint32_t kLocal = 64;
   in.kinds.insert(in.kinds.end(), 3, BindingKind::Storage);
   in.args.insert(in.args.end(), {gm.arg, g0.arg, g1.arg});
   const std::string name = std::string("channel_reduce") + char('0' + mode) + (act != Act::Identity ? std::string("_") + act_name(act) : "") +
                            (in.vec4 ? "_vec4" : "");
-  rec.dispatch(pipeline(ctx, "channel_reduce", name, in.kinds, {kLocal, uint32_t(mode), in.vec4 ? 1u : 0u, uint32_t(act)}, sizeof p),
+  rec.dispatch(pipeline(ctx, "channel_reduce", name, in.kinds, {channel_local(ctx), uint32_t(mode), in.vec4 ? 1u : 0u, uint32_t(act)}, sizeof p),
                in.args, &p, sizeof p, uint32_t(c));
 }
 
