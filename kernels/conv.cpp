@@ -178,6 +178,9 @@ struct Pass {
   // plan_point_columns()'s forward: a column a start of its own in B's layout, the K steps
   // listed (K_LIST) at offsets from it, A read step by step (gemm_maps.glsl's A_DENSE).
   bool point_columns = false;
+  // Each column group is four consecutive elements of C's rows, from an element offset that is
+  // a multiple of 4 when C's is (plan_pointwise()): stored as a vec4 through the grid map.
+  bool vec4_groups = false;
   int64_t split = 1, k_chunk = 0;  // k_chunk: elements of K a split-K slice, or entries of k_texels
   int64_t phases = 1;  // > 1: the stride phases of a backward-data pass in one dispatch (merge_phases())
   std::array<uint32_t, 3> reach{};  // the products that land inside, per axis (gemm_maps.glsl's REACH_*)
@@ -219,6 +222,8 @@ struct Conv::Impl {
   // keeps the weight pass's).
   Layout xc_layout;
   Tensor scratch_xc;
+  // All three passes read x and gy as they are (plan_pointwise(), pointwise_stride()).
+  bool pointwise = false;
 
   bool texel() const { return variant == GemmVariant::Texel; }
   bool compact(const Pass& pass) const { return texel() && pass.grid && !pass.point_columns; }  // compact_columns() planned it
@@ -248,6 +253,9 @@ struct Conv::Impl {
   bool plan_scatter(int64_t gathered);
   void plan_forward_reach(const Layout& X);
   bool plan_point_columns();
+  void plan_pointwise(Pass& pass, int64_t M, int64_t K);
+  int64_t pointwise_stride() const;
+  Tensor pointwise_operand(Recorder& rec, const Tensor& t, int64_t channels, int64_t stride, const Tensor& scratch) const;
   std::array<uint32_t, 3> reach_masks() const;
   void col2im(Recorder& rec, const Tensor& gx, const Tensor& bias) const;
   void to_read_units(std::vector<int32_t>& starts, const Layout& b_layout) const;
@@ -309,9 +317,14 @@ void Conv::Impl::plan() {
   fwd.push.om = int32_t(prod(G.out)), fwd.push.ob = int32_t(G.cout * prod(G.out));
   fwd.push.oz = int32_t(G.out[1] * G.out[2]), fwd.push.oy = int32_t(G.out[2]), fwd.push.ox = 1, fwd.push.batch = int32_t(G.batch);
   wgt.b_start = fwd.b_start;  // the weight pass reads x at the same offsets (below)
-  if (compact(fwd)) compact_columns(fwd, X, {0, 0, 0}, G.out);  // output o is grid point o
-  plan_forward_reach(X);
-  if (!plan_point_columns()) finish(fwd, X);
+  pointwise = texel() && taps == 1 && prod(G.s) == 1 && G.p == Axes{0, 0, 0} && prod(G.out) % 4 == 0;
+  if (pointwise) {
+    plan_pointwise(fwd, G.cout, G.cin);
+  } else {
+    if (compact(fwd)) compact_columns(fwd, X, {0, 0, 0}, G.out);  // output o is grid point o
+    plan_forward_reach(X);
+    if (!plan_point_columns()) finish(fwd, X);
+  }
 
   // Backward-data: x[i] gets w[k] gy[o] where i + p = s o + d k. Per phase r of i + p the
   // taps with (d k) % s == r contribute gy[j - t_k], j = (i + p) / s, t_k = (d k - r) / s:
@@ -370,7 +383,9 @@ void Conv::Impl::plan() {
   }
   int64_t gathered = 0;  // the weights the stride phases gather
   for (const Pass& q : bwd) gathered += q.M * q.lda;
-  if (phases > 1 && plan_scatter(gathered))
+  if (pointwise)
+    plan_pointwise(bwd.front(), G.cin, G.cout);
+  else if (phases > 1 && plan_scatter(gathered))
     bwd.clear(), bwd_zero_first = false;
   else
     merge_phases(bwd, Y);
@@ -410,6 +425,14 @@ void Conv::Impl::plan() {
     if (!interleave && G.out[2] <= 4 && 4 % G.k[2] == 0 && taps % 4 == 0 && G.d[2] == 1)
       wgt.reach = {0, 0, reach_masks()[2]};
   }
+  if (pointwise) {  // gy's rows and x's columns where they lie, samples pointwise_stride() apart (eq_weight())
+    const int64_t P = prod(G.out), S = pointwise_stride();
+    wgt.K = G.batch * S, wgt.lda = P, wgt.reach = {};
+    wgt.b_start.clear(), wgt.k_texels.clear();
+    for (int64_t ci = 0; ci < G.cin; ++ci) wgt.b_start.push_back(int32_t(ci * P));
+    for (int64_t b = 0; b < G.batch; ++b)
+      for (int64_t p0 = 0; p0 < P; p0 += 4) wgt.k_texels.push_back(int32_t((b * S + p0) / 4));
+  }
   // Split K over workgroups when the output alone would leave the device idle; slices of 64
   // elements (16 texels) at least.
   const int64_t bm = texel() ? block(wgt).rows() : kTiledBlock;
@@ -423,14 +446,56 @@ void Conv::Impl::plan() {
   finish(wgt, X);
   plan_small();
 
-  scratch_x = Tensor::empty(ctx, {X.floats()});
+  const int64_t pointwise_floats = pointwise ? G.batch * pointwise_stride() : 0;  // a copy of x or gy (pointwise_operand())
+  scratch_x = Tensor::empty(ctx, {std::max(X.floats(), pointwise_floats)});
   if (xc_layout.channels_last) scratch_xc = Tensor::empty(ctx, {xc_layout.floats()});
-  scratch_gy = Tensor::empty(ctx, {std::max({Y.floats(), D.floats(), use_scatter ? scatter_layout.floats() : 0})});
+  scratch_gy = Tensor::empty(ctx, {std::max({Y.floats(), D.floats(), use_scatter ? scatter_layout.floats() : 0, pointwise_floats})});
   int64_t wfloats = fwd.M * fwd.lda;
   for (const Pass& p : bwd) wfloats = std::max(wfloats, p.phases * p.M * p.lda);
   if (use_scatter) wfloats = std::max(wfloats, scatter.M * scatter.lda);  // gathered when M is not whole texels
   scratch_w = Tensor::empty(ctx, {wfloats});
   if (wgt.split > 1) scratch_partial = Tensor::empty(ctx, {wgt.split * wgt.M * wgt.N});
+}
+
+// A pointwise convolution (every kernel size 1, stride 1, no padding) on grids of whole
+// texels, in the texel variant: its passes read x and gy where they lie, with no layout pass
+// (the weight pass: pointwise_stride()). Sample b's P points of channel c start at (b C + c) P, so a column group of
+// four points of a sample is one texel of the tensor: the group table (COMPACT) lists them,
+// the rows start at c P, and the grid map sees a sample as a row of C P points whose first P
+// are stored. The layout passes around these products were most of their time: the decoder's
+// 1x1 from 8 channels at 32^3 wrote 25 MB of layout to read 23 (bench/RESULTS.md). `pass`
+// keeps its A table (M x lda, the weights); M rows from K channels of B. A group's four
+// outputs lie side by side too, stored as one vec4 (8 rows of scalar stores, one lane at a time
+// on llvmpipe, were most of the decoder's 1x1 backward-data).
+void Conv::Impl::plan_pointwise(Pass& pass, int64_t M, int64_t K) {
+  const int64_t P = prod(g.out), B = g.batch;
+  pass.N = B * P, pass.interleaved = false, pass.vec4_groups = true;
+  pass.b_start.clear(), pass.groups.clear();
+  for (int64_t c = 0; c < K; ++c) pass.b_start.push_back(int32_t(c * P));
+  for (int64_t b = 0; b < B; ++b)
+    for (int64_t p0 = 0; p0 < P; p0 += 4) pass.groups.push_back(int32_t((b * K * P + p0) / 4));
+  ConvPush& q = pass.push;
+  q.g3 = q.g2 = q.g1 = int32_t(K * P);  // a sample's row; its point p at x = p
+  for (int a = 0; a < 3; ++a) q.mul[a] = 1, q.add[a] = 0, q.lim[a] = a == 2 ? int32_t(P) : 1;
+  q.om = int32_t(P), q.ob = int32_t(M * P), q.oz = q.oy = 0, q.ox = 1, q.batch = int32_t(B);
+  Layout direct;
+  direct.len = B * K * P;
+  finish(pass, direct);
+}
+
+// The weight pass of a pointwise convolution reads gy's rows and x's columns at the same
+// offsets, one list of K texels for both: its samples must lie as far apart in each, the larger
+// of the two tensors' sample sizes (the smaller is copied so, eq_weight()).
+int64_t Conv::Impl::pointwise_stride() const { return std::max(g.cin, g.cout) * prod(g.out); }
+
+// An operand of a pointwise pass with `channels` channels: t itself where it starts on a whole
+// texel and its samples lie `stride` apart (or it has one), else its copy in `scratch` so laid out.
+Tensor Conv::Impl::pointwise_operand(Recorder& rec, const Tensor& t, int64_t channels, int64_t stride, const Tensor& scratch) const {
+  const int64_t n = channels * prod(g.out);
+  if ((g.batch == 1 || n == stride) && aligned_arg(t, Access::Read, BindingKind::Texel).offset % 4 == 0) return t;
+  const Tensor c = scratch.slice(0, g.batch * stride);
+  copy2d(rec, t, c, {uint32_t(g.batch), uint32_t(n), uint32_t(g.batch), uint32_t(n), uint32_t(n), uint32_t(stride), 0, 0, 0.0f});
+  return c;
 }
 
 // Backward-data as a scatter: cols[(ci, k)][(b, o)] = sum over co of w[co][ci][k] gy[b][co][o],
@@ -815,12 +880,13 @@ void Conv::Impl::core(Recorder& rec, const std::string& stem, const Pass& pass, 
   uint32_t rows, cols;
   if (texel()) {
     const TexelBlock t = block(pass);
-    // Dense C in whole vec4s (gemm_texel.glsl's C_VEC4): the weight passes, a scatter's columns.
-    const uint32_t c_vec4 = !grid && push.N % 4 == 0 && push.c_off % 4 == 0 ? 1 : 0;
-    // And in pairs of vec4s where N and the offset are whole pairs (C_PAIRS), which reorders a
-    // block's column groups: harmless to reaches(), which without LANES_K (the weight pass's x
-    // taps) looks only at a column's place in its group.
-    const uint32_t c_pairs = c_vec4 && !t.lanes_k && t.tg % 2 == 0 && push.N % 8 == 0 && push.c_off % 8 == 0 ? 1 : 0;
+    // C in whole vec4s (gemm_texel.glsl's C_VEC4): dense (the weight passes, a scatter's
+    // columns) or a pointwise pass's grid.
+    const uint32_t c_vec4 = (!grid || pass.vec4_groups) && push.N % 4 == 0 && push.c_off % 4 == 0 ? 1 : 0;
+    // And dense C in pairs of vec4s where N and the offset are whole pairs (C_PAIRS), which
+    // reorders a block's column groups: harmless to reaches(), which without LANES_K (the
+    // weight pass's x taps) looks only at a column's place in its group.
+    const uint32_t c_pairs = c_vec4 && !grid && !t.lanes_k && t.tg % 2 == 0 && push.N % 8 == 0 && push.c_off % 8 == 0 ? 1 : 0;
     spec = {t.wx, t.wy, ta, tb, t.tm, t.tg, 0, grid, bias, il, phased, kl, t.lanes_k ? 1u : 0u, c_vec4, compact(pass) ? 1u : 0u,
             pass.reach[0], pass.reach[1], pass.reach[2], pass.tap_steps, c_pairs, push.beta != 0.0f ? 1u : 0u,
             pass.point_columns ? 1u : 0u};
@@ -840,6 +906,10 @@ void Conv::Impl::lay_out_x(Recorder& rec, const Tensor& x) const {
 }
 
 void Conv::Impl::eq_forward(Recorder& rec, const Tensor& x, const Tensor& w, const Tensor& bias, const Tensor& y) const {
+  if (pointwise) {
+    run(rec, fwd, w, pointwise_operand(rec, x, g.cin, g.cin * prod(g.out), scratch_x), y, bias, 0.0f);
+    return;
+  }
   if (xc_layout.channels_last) {
     regrid(rec, xc_layout, x, scratch_xc);
     x_layout_of = {};  // scratch_x does not hold x's layout: the weight pass lays it out itself
@@ -862,6 +932,7 @@ void Conv::Impl::eq_backward(Recorder& rec, const Tensor& gy, const Tensor& w, c
     col2im(rec, gx, bias);
     return;
   }
+  if (pointwise) return run(rec, bwd.front(), w, pointwise_operand(rec, gy, g.cout, g.cout * prod(g.out), scratch_gy), gx, bias, 0.0f);
   regrid(rec, gy_phase_layout, gy, scratch_gy);
   for (const Pass& pass : bwd) run(rec, pass, w, scratch_gy, gx, bias, 0.0f);
 }
@@ -940,15 +1011,21 @@ bool Conv::Impl::small_data(Recorder& rec, const Tensor& gy, const Tensor& w, co
 
 void Conv::Impl::eq_weight(Recorder& rec, const Tensor& x, const Tensor& gy, const Tensor& gw, bool accumulate, bool unchanged) const {
   if (small_weight(rec, x, gy, gw, accumulate)) return;
-  const BufferRange r = x.range();
-  if (!(unchanged && r.buffer == x_layout_of.buffer && r.offset == x_layout_of.offset && r.size == x_layout_of.size)) lay_out_x(rec, x);
-  Tensor dense = scratch_gy.slice(0, gy_dense_layout.floats());
-  regrid(rec, gy_dense_layout, gy, dense);
   // op(A) is gy on the grid, op(B)^T rows are x at each tap's offset: A is read directly,
-  // not gathered, so bind it through a pass whose A is the dense layout.
+  // not gathered, so bind it through a pass whose A is the dense layout. A pointwise pass reads
+  // both where they lie.
+  Tensor a_op = scratch_gy.slice(0, gy_dense_layout.floats()), b_op = scratch_x;
+  if (pointwise) {
+    a_op = pointwise_operand(rec, gy, g.cout, pointwise_stride(), scratch_gy);
+    b_op = pointwise_operand(rec, x, g.cin, pointwise_stride(), scratch_x);
+  } else {
+    const BufferRange r = x.range();
+    if (!(unchanged && r.buffer == x_layout_of.buffer && r.offset == x_layout_of.offset && r.size == x_layout_of.size)) lay_out_x(rec, x);
+    regrid(rec, gy_dense_layout, gy, a_op);
+  }
   const bool tx = texel();
   const BindingKind ab = tx ? BindingKind::Texel : BindingKind::Storage;
-  AlignedArg ga = aligned_arg(dense, Access::Read, ab), gb = aligned_arg(scratch_x, Access::Read, ab);
+  AlignedArg ga = aligned_arg(a_op, Access::Read, ab), gb = aligned_arg(b_op, Access::Read, ab);
   const bool split = wgt.split > 1;
   AlignedArg gt = aligned_arg(wgt.b_start_t, Access::Read);
   // In slices of gw's rows (of gy's rows in A) where it is larger than a binding. (Split K

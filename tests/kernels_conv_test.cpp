@@ -97,6 +97,13 @@ const Case kCases[] = {
     // and a backward-data whose A is M x K (K = 17 x 64 taps).
     {ConvSpec::conv_transpose3d(4, 2, 1), {1, 1030, 2, 2, 2}, 2, true},
     {ConvSpec::conv_transpose3d(4, 2, 1), {1, 20, 2, 2, 2}, 17, true},
+    // Pointwise on grids of whole texels: x and gy read where they lie (conv.cpp's
+    // plan_pointwise()), channels that are not whole texels, a batch past a block's columns.
+    // (The weight pass: gy copied to x's sample stride, x to gy's, neither.)
+    {ConvSpec::conv2d(1), {3, 6, 4, 6}, 5, true},
+    {ConvSpec::conv3d(1), {5, 3, 2, 2, 2}, 70, false},
+    {ConvSpec::conv2d(1), {4, 6, 2, 6}, 6, true},
+    {ConvSpec::conv2d(1), {1, 37, 8, 8}, 9, true},
 };
 
 }  // namespace
@@ -109,7 +116,7 @@ TEST_CASE("Convolutions match the CPU reference in all three passes", "[kernels]
 TEST_CASE("Convolutions read and write views at any offset", "[kernels][conv]") {
   // A weight that is the GEMM's A as it is (1 x 1, or a scatter's transposed A) is read in
   // place when aligned and copied when not; gathered ones (3 x 3) are read through the table
-  // either way.
+  // either way. So are a pointwise pass's x and gy.
   for (auto v : {GemmVariant::Texel, GemmVariant::Tiled})
     for (int64_t offset : {1, 4, 6}) {
       check_conv(ConvSpec::conv2d(1), {3, 8, 5, 5}, 4, true, v, offset);
@@ -117,6 +124,8 @@ TEST_CASE("Convolutions read and write views at any offset", "[kernels][conv]") 
       check_conv(ConvSpec::conv_transpose3d(4, 2, 1), {1, 5, 4, 4, 4}, 6, true, v, offset);
       check_conv(ConvSpec::conv3d(3, 1, 1), {8, 3, 4, 5, 3}, 4, true, v, offset);  // interleaved
       check_conv(ConvSpec::conv_transpose3d(4, 2, 1), {4, 32, 2, 2, 2}, 6, true, v, offset);  // scatter, weight as A
+      check_conv(ConvSpec::conv2d(1), {3, 6, 4, 6}, 5, true, v, offset);  // pointwise: x and gy copied when not on a texel
+      check_conv(ConvSpec::conv_transpose3d(1), {2, 8, 4, 4, 4}, 1, true, v, offset);
     }
 }
 
