@@ -794,12 +794,12 @@ void Conv::Impl::regrid(Recorder& rec, const Layout& l, const Tensor& src, const
                  {s.arg, d.arg, st.arg}, p, grid.x, grid.y);
     return;
   }
-  // At stride 1 along x, interleaved or with rows of whole texels, four grid points of a row
-  // per invocation, the source read as RGBA32F texels (regrid.comp's QUADS); otherwise one
+  // At stride 1 or 2 along x, interleaved or with rows of whole texels, four grid points of a
+  // row per invocation, the source read as RGBA32F texels (regrid.comp's QUADS); otherwise one
   // point or element, R32F.
   AlignedArg sq = texel_arg(src, BindingKind::Texel);
   const bool rows_of_texels = l.g[2] % 4 == 0 && l.cs % l.g[2] == 0 && l.len % 4 == 0;
-  const bool quads = (l.interleave || rows_of_texels) && l.s[2] == 1 && sq.whole && d.offset % 4 == 0;
+  const bool quads = (l.interleave || rows_of_texels) && l.s[2] <= 2 && sq.whole && d.offset % 4 == 0;
   AlignedArg st = quads ? sq : texel_arg(src, BindingKind::TexelScalar);
   if (l.interleave && d.offset % 4) fail(spec.describe(), "an interleaved layout must start on a vec4");  // written as vec4s
   RegridPush p{};

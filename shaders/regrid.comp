@@ -13,7 +13,7 @@
 // is then the number of groups of four, and samples from `samples` on are zero.
 // The index arithmetic is fast_div() by constants (CPU devices divide lane by lane; the
 // divisions were this kernel's cost); the stride-phase split divides only when a stride is
-// above 1. QUADS (stride 1 along x; rows of whole texels unless INTERLEAVE): an invocation lays
+// above 1. QUADS (stride 1 or 2 along x; rows of whole texels unless INTERLEAVE): an invocation lays
 // out four consecutive grid points of a row, decoding its indices once for the four and
 // reading each sample's four source elements as two RGBA32F texels instead of four R32F
 // fetches (llvmpipe's fetch is a gather per lane either way); it stores vec4s: four points
@@ -93,13 +93,14 @@ float value(int f) {
 }
 
 // QUADS: the source elements of grid points 4 xq .. 4 xq + 3 of a row of sample b, zero in
-// the padding and from sample `samples` on: two RGBA32F texels around them, shifted.
+// the padding and from sample `samples` on: the RGBA32F texels around them, shifted (two at
+// stride 1 along x, three at stride 2: every other element).
 vec4 source_quad(uint c, uint ph, int b, uint z, uint y, uint xq) {
   // A row in the padding along z or y, or past the channels or phases, is zero.
-  const int phases = p.sz * p.sy;
-  int phz = 0, phy = 0;
-  if (phases > 1) phz = int(ph) / p.sy, phy = int(ph) % p.sy;
-  const int iz = p.sz * int(z) + phz - p.pz, iy = p.sy * int(y) + phy - p.py, ix0 = 4 * int(xq) - p.px;
+  const int phases = p.sz * p.sy * p.sx;
+  int phz = 0, phy = 0, phx = 0;
+  if (phases > 1) phz = int(ph) / (p.sy * p.sx), phy = int(ph) / p.sx % p.sy, phx = int(ph) % p.sx;
+  const int iz = p.sz * int(z) + phz - p.pz, iy = p.sy * int(y) + phy - p.py, ix0 = p.sx * 4 * int(xq) + phx - p.px;
   const bool row = int(c) < p.channels && int(ph) < phases && iz >= 0 && iy >= 0 && iz < p.dz && iy < p.dy && b < p.samples;
   const int e = p.src_texel_off + ((int(c) * p.dz + iz) * p.dy + iy) * p.dx + ix0 + min(b, p.samples - 1) * p.channels * p.dz * p.dy * p.dx;
   // e >> 2 floors and e & 3 is e mod 4 for e < 0 too; clamped fetches only feed elements
@@ -107,8 +108,14 @@ vec4 source_quad(uint c, uint ph, int b, uint z, uint y, uint xq) {
   const int last = textureSize(src_texels) - 1;
   const vec4 t0 = texelFetch(src_texels, clamp(e >> 2, 0, last)), t1 = texelFetch(src_texels, clamp((e >> 2) + 1, 0, last));
   const int sh = e & 3;
-  vec4 q = sh == 0 ? t0 : sh == 1 ? vec4(t0.yzw, t1.x) : sh == 2 ? vec4(t0.zw, t1.xy) : vec4(t0.w, t1.xyz);
-  [[unroll]] for (int k = 0; k < 4; ++k) q[k] = row && ix0 + k >= 0 && ix0 + k < p.dx ? q[k] : 0.0;
+  vec4 q;
+  if (p.sx == 1) {
+    q = sh == 0 ? t0 : sh == 1 ? vec4(t0.yzw, t1.x) : sh == 2 ? vec4(t0.zw, t1.xy) : vec4(t0.w, t1.xyz);
+  } else {
+    const vec4 t2 = texelFetch(src_texels, clamp((e >> 2) + 2, 0, last));
+    q = sh == 0 ? vec4(t0.xz, t1.xz) : sh == 1 ? vec4(t0.yw, t1.yw) : sh == 2 ? vec4(t0.z, t1.xz, t2.x) : vec4(t0.w, t1.yw, t2.y);
+  }
+  [[unroll]] for (int k = 0; k < 4; ++k) q[k] = row && ix0 + p.sx * k >= 0 && ix0 + p.sx * k < p.dx ? q[k] : 0.0;
   return q;
 }
 
