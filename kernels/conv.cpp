@@ -323,6 +323,11 @@ void Conv::Impl::plan() {
   } else {
     if (compact(fwd)) compact_columns(fwd, X, {0, 0, 0}, G.out);  // output o is grid point o
     plan_forward_reach(X);
+    // Not interleaved, a column group is four points of a row of x's layout (rows of whole
+    // texels), the same four of the output's row when that is whole texels too: each all stored
+    // or none, side by side, from a multiple of 4. (Stored an element at a time, the outputs of
+    // the paper's first layer, K = 27, were half its forward.)
+    fwd.vec4_groups = texel() && !interleave && G.out[2] % 4 == 0 && X.g[2] % 4 == 0 && fwd.reach[2] == 0;
     if (!plan_point_columns()) finish(fwd, X);
   }
 
@@ -600,6 +605,7 @@ bool Conv::Impl::plan_point_columns() {
   Pass P;
   P.M = G.cout, P.K = k_work, P.N = G.batch * points, P.lda = k_work;
   P.trans_b = true, P.k_list = true, P.point_columns = true;
+  P.vec4_groups = G.out[2] % 4 == 0;  // four consecutive output points of a row a column group
   // The starts: column (b, o) reads x[b] from grid point o on (the channels-last grid is not
   // split into stride phases: s o there).
   for (int64_t b = 0; b < G.batch; ++b)

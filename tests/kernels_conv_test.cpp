@@ -104,6 +104,10 @@ const Case kCases[] = {
     {ConvSpec::conv3d(1), {5, 3, 2, 2, 2}, 70, false},
     {ConvSpec::conv2d(1), {4, 6, 2, 6}, 6, true},
     {ConvSpec::conv2d(1), {1, 37, 8, 8}, 9, true},
+    // Forwards whose column groups are stored as vec4s (rows of outputs of whole texels, not
+    // interleaved), through x's layout and by output points.
+    {ConvSpec::conv2d(3, 1, 1), {2, 5, 6, 8}, 7, true},
+    {ConvSpec::conv2d(3, 1, 1), {1, 3, 12, 12}, 64, true},
 };
 
 }  // namespace
@@ -124,6 +128,7 @@ TEST_CASE("Convolutions read and write views at any offset", "[kernels][conv]") 
       check_conv(ConvSpec::conv_transpose3d(4, 2, 1), {1, 5, 4, 4, 4}, 6, true, v, offset);
       check_conv(ConvSpec::conv3d(3, 1, 1), {8, 3, 4, 5, 3}, 4, true, v, offset);  // interleaved
       check_conv(ConvSpec::conv_transpose3d(4, 2, 1), {4, 32, 2, 2, 2}, 6, true, v, offset);  // scatter, weight as A
+      check_conv(ConvSpec::conv2d(3, 1, 1), {2, 5, 6, 8}, 7, true, v, offset);  // vec4 stores only on whole texels
       check_conv(ConvSpec::conv2d(1), {3, 6, 4, 6}, 5, true, v, offset);  // pointwise: x and gy copied when not on a texel
       check_conv(ConvSpec::conv_transpose3d(1), {2, 8, 4, 4, 4}, 1, true, v, offset);
     }
