@@ -88,6 +88,11 @@ TexelBlock texel_block(int64_t M, int64_t N, int64_t K, bool trans_a, uint32_t s
   if (M > 16) {
     const auto padded = [&](int64_t cols) { return (N + cols - 1) / cols * cols; };
     if (N <= 32) return {2, 4, 32, 4};
+    // 64 columns (TG 2) for at most 64: batch 1 on 4^3 and 8^2 grids (the paper decoder's
+    // scatters from 4^3, its encoder's 1x1 at 8^2), whose 96-column blocks computed a third
+    // past N: 19 -> 13 ms for the transposed convolution 512 -> 128, 0.53 -> 0.39 for the 1x1
+    // (bench/RESULTS.md). (Two lanes of 32 columns were slower still: rows of A lane by lane.)
+    if (N <= 64) return {8, 4, 32, 2};
     const uint32_t tg = 8 * padded(96) <= 7 * padded(128) ? 3u : 4u;
     if (7 * padded(256) <= 8 * padded(32 * tg)) return {8, 1, 32, 8};
     return {8, 4, 32, tg};

@@ -108,6 +108,10 @@ const Case kCases[] = {
     // interleaved), through x's layout and by output points.
     {ConvSpec::conv2d(3, 1, 1), {2, 5, 6, 8}, 7, true},
     {ConvSpec::conv2d(3, 1, 1), {1, 3, 12, 12}, 64, true},
+    // Products of 33-64 columns and many rows (texel_block()'s 64-column block): batch 1 on a
+    // 7^2 grid, a scatter from 4^3.
+    {ConvSpec::conv2d(3, 1, 1), {1, 8, 7, 7}, 20, true},
+    {ConvSpec::conv_transpose3d(4, 2, 1), {1, 6, 4, 4, 4}, 5, true},
 };
 
 }  // namespace
