@@ -184,7 +184,8 @@ struct Pass {
   // listed (K_LIST) at offsets from it, A read step by step (gemm_maps.glsl's A_DENSE).
   bool point_columns = false;
   // Each column group is four consecutive elements of C's rows, from an element offset that is
-  // a multiple of 4 when C's is (plan_pointwise()): stored as a vec4 through the grid map.
+  // a multiple of 4 when C's is: stored as a vec4 through the grid map (plan_pointwise(), and
+  // forwards not interleaved whose output rows are whole texels).
   bool vec4_groups = false;
   int64_t split = 1, k_chunk = 0;  // k_chunk: elements of K a split-K slice, or entries of k_texels
   int64_t phases = 1;  // > 1: the stride phases of a backward-data pass in one dispatch (merge_phases())
@@ -469,10 +470,10 @@ void Conv::Impl::plan() {
 
 // A pointwise convolution (every kernel size 1, stride 1, no padding) on grids of whole
 // texels, in the texel variant: its passes read x and gy where they lie, with no layout pass
-// (the weight pass: pointwise_stride()). Sample b's P points of channel c start at (b C + c) P, so a column group of
-// four points of a sample is one texel of the tensor: the group table (COMPACT) lists them,
-// the rows start at c P, and the grid map sees a sample as a row of C P points whose first P
-// are stored. The layout passes around these products were most of their time: the decoder's
+// (the weight pass: pointwise_stride()). Sample b's P points of channel c start at (b C + c) P,
+// so a column group of four points of a sample is one texel of the tensor: the group table
+// (COMPACT) lists them, the rows start at c P, and the grid map sees a sample as a row of C P
+// points whose first P are stored. The layout passes around these products were most of their time: the decoder's
 // 1x1 from 8 channels at 32^3 wrote 25 MB of layout to read 23 (bench/RESULTS.md). `pass`
 // keeps its A table (M x lda, the weights); M rows from K channels of B. A group's four
 // outputs lie side by side too, stored as one vec4 (8 rows of scalar stores, one lane at a time

@@ -6,6 +6,8 @@
 // laid out once, zero-padded and split by stride phase (regrid.comp), so that each tap reads
 // at a constant offset from its output's grid index; no im2col matrix is built. A stride s
 // backward (and a transposed forward) runs as s^dims stride-1 correlations, one per phase.
+// A pointwise convolution (kernel 1, stride 1, no padding) on grids of whole texels needs no
+// layout: on CPU devices its passes read x and gy where they lie.
 // On CPU devices, a forward whose rows of outputs would leave texels part-empty (rows of 9, a
 // grid of 1x1 at a small batch) gives each output point a column of its own, its K steps four
 // x taps of the layout above (a kernel 4 wide) or four channels at one tap of a channels-last
