@@ -5,7 +5,9 @@
 
 namespace nvs::kernels {
 
-constexpr uint32_t kApplyLocal = 256;  // invocations per workgroup of batchnorm_apply.comp's split plan (the per-channel plan's: channel_local())
+// Invocations per workgroup of batchnorm_apply.comp's split plan (its per-channel plan's:
+// channel_local()).
+constexpr uint32_t kApplyLocal = 256;
 
 BatchNorm::BatchNorm(Context& ctx, const Shape& input, Act act, float act_param, float eps, float momentum, BnPlan plan)
     : shape_(input), act_(act), act_param_(act_param), eps_(eps), momentum_(momentum) {

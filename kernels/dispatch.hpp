@@ -24,8 +24,8 @@ struct Grid {
 Grid grid_1d(Context& ctx, uint64_t invocations, uint32_t local);
 // Invocations of a workgroup that sums one channel (channel_sums.glsl: batch norm's per-channel
 // plan, channel_reduce.comp): one subgroup on CPU devices, whose sum then needs no barrier
-// across llvmpipe's SIMD threads (64 invocations, 8 of them, took 2-3x as long over the
-// channels of 1,408 elements of the small preset's encoder: bench/RESULTS.md), 64 elsewhere.
+// across llvmpipe's SIMD threads (with 64 invocations, eight subgroups, batch norm over the
+// small preset's channels of 1,408 elements took 2-3x as long: bench/RESULTS.md); 64 elsewhere.
 uint32_t channel_local(const Context& ctx);
 
 // A binding of `t` that starts at its buffer offset rounded down to the device's offset

@@ -37,9 +37,10 @@ layout(constant_id = 5) const int TG = 4;
 layout(constant_id = 12) const bool LANES_K = false;
 // C_VEC4: C is dense in whole vec4s (no grid map; N, c_off and the slices' stride multiples of
 // 4, which the host checks), or its grid map puts each group of four columns side by side from
-// a multiple of 4 (a pointwise convolution's, conv.cpp's plan_pointwise()), so each group of
-// four columns is stored as one vec4: storage stores go lane by lane on llvmpipe, and a weight
-// pass over few positions (K = 8) was its 256 MiB of scalar stores.
+// a multiple of 4 (conv.cpp's vec4_groups: a pointwise convolution, a forward not interleaved
+// whose output rows are whole texels), so each group of four columns is stored as one vec4:
+// storage stores go lane by lane on llvmpipe, and a weight pass over few positions (K = 8) was
+// its 256 MiB of scalar stores.
 layout(constant_id = 13) const bool C_VEC4 = false;
 // C_PAIRS (with C_VEC4, without LANES_K, TG even): an invocation's groups 2h and 2h + 1 are
 // neighbours, their vec4s stored as one pair (store64.glsl's STORE_VEC4_PAIR); N and c_off are

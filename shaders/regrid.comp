@@ -13,12 +13,13 @@
 // is then the number of groups of four, and samples from `samples` on are zero.
 // The index arithmetic is fast_div() by constants (CPU devices divide lane by lane; the
 // divisions were this kernel's cost); the stride-phase split divides only when a stride is
-// above 1. QUADS (stride 1 or 2 along x; rows of whole texels unless INTERLEAVE): an invocation lays
-// out four consecutive grid points of a row, decoding its indices once for the four and
-// reading each sample's four source elements as two RGBA32F texels instead of four R32F
-// fetches (llvmpipe's fetch is a gather per lane either way); it stores vec4s: four points
-// interleaved, or a texel of the layout (with SHIFT4 of each copy) instead of an element
-// (storage stores go lane by lane on llvmpipe). (A texel of each copy per invocation from
+// above 1. QUADS (stride 1 or 2 along x; rows of whole texels unless INTERLEAVE): an
+// invocation lays out four consecutive grid points of a row, decoding its indices once for
+// the four and reading each sample's four source elements as two (at stride 2 three) RGBA32F
+// texels instead of four R32F fetches (llvmpipe's fetch is a gather per lane either way; at
+// stride 2 the transposed convolutions' data and weight passes ran 10-30% faster for it,
+// bench/RESULTS.md); it stores vec4s: four points interleaved, or a texel of the layout (with
+// SHIFT4 of each copy) instead of an element (storage stores go lane by lane on llvmpipe). (A texel of each copy per invocation from
 // seven element-wise decodes measured no faster than one element each.)
 #include "common.glsl"
 layout(local_size_x_id = 0) in;
