@@ -52,8 +52,10 @@ TexelBlock texel_block(int64_t M, int64_t N, int64_t K, bool trans_a, uint32_t s
   // invocation holds every column and the 8 lanes of a workgroup, one subgroup on lavapipe
   // (devices with other subgroup sizes keep the blocks below), split K, so that they read
   // consecutive texels of A's rows. Lanes along N (below) computed 32 columns for N = 8 and read
-  // A rows K apart: 0.3-11 GFLOP/s (bench/RESULTS.md) where the core reaches 30.
-  if (subgroup == 8 && M > 16 && N <= 32 && K >= 1024) {
+  // A rows K apart: 0.3-11 GFLOP/s (bench/RESULTS.md) where the core reaches 30. With A stored
+  // K x M from K = 256 on: the scatter of the paper's strided 3x3 at 8^2 (K = 256, N = 16) took
+  // 3.04-3.11 ms with two lanes along N, one computing past N, against 1.13-1.15.
+  if (subgroup == 8 && M > 16 && N <= 32 && (K >= 1024 || (trans_a && K >= 256))) {
     const uint32_t tg = uint32_t(N + 3) / 4;
     // Rows per invocation, measured (bench/RESULTS.md): with A stored K x M each lane reads TM
     // consecutive elements of a row, so more rows read longer runs: 128 for up to 8 columns (the

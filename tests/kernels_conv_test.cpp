@@ -97,6 +97,7 @@ const Case kCases[] = {
     // and a backward-data whose A is M x K (K = 17 x 64 taps).
     {ConvSpec::conv_transpose3d(4, 2, 1), {1, 1030, 2, 2, 2}, 2, true},
     {ConvSpec::conv_transpose3d(4, 2, 1), {1, 20, 2, 2, 2}, 17, true},
+    {ConvSpec::conv2d(3, 2, 1), {1, 4, 8, 8}, 300, true},  // a scatter's A stored K x M, K = 300 (lanes along K from 256)
     // Pointwise on grids of whole texels: x and gy read where they lie (conv.cpp's
     // plan_pointwise()), channels that are not whole texels, a batch past a block's columns.
     // (The weight pass: gy copied to x's sample stride, x to gy's, neither.)
