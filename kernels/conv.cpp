@@ -459,10 +459,12 @@ void Conv::Impl::plan() {
   finish(wgt, X);
   plan_small();
 
-  const int64_t pointwise_floats = pointwise ? G.batch * pointwise_stride() : 0;  // a copy of x or gy (pointwise_operand())
-  scratch_x = Tensor::empty(ctx, {std::max(X.floats(), pointwise_floats)});
+  // A pointwise plan lays nothing out: its scratch holds at most a copy of x or gy at the weight
+  // pass's sample stride (pointwise_operand()).
+  const int64_t pointwise_floats = G.batch * pointwise_stride();
+  scratch_x = Tensor::empty(ctx, {pointwise ? pointwise_floats : X.floats()});
   if (xc_layout.channels_last) scratch_xc = Tensor::empty(ctx, {xc_layout.floats()});
-  scratch_gy = Tensor::empty(ctx, {std::max({Y.floats(), D.floats(), use_scatter ? scatter_layout.floats() : 0, pointwise_floats})});
+  scratch_gy = Tensor::empty(ctx, {pointwise ? pointwise_floats : std::max({Y.floats(), D.floats(), use_scatter ? scatter_layout.floats() : 0})});
   int64_t wfloats = fwd.M * fwd.lda;
   for (const Pass& p : bwd) wfloats = std::max(wfloats, p.phases * p.M * p.lda);
   if (use_scatter) wfloats = std::max(wfloats, scatter.M * scatter.lda);  // gathered when M is not whole texels
@@ -1028,13 +1030,14 @@ void Conv::Impl::eq_weight(Recorder& rec, const Tensor& x, const Tensor& gy, con
   // op(A) is gy on the grid, op(B)^T rows are x at each tap's offset: A is read directly,
   // not gathered, so bind it through a pass whose A is the dense layout. A pointwise pass reads
   // both where they lie.
-  Tensor a_op = scratch_gy.slice(0, gy_dense_layout.floats()), b_op = scratch_x;
+  Tensor a_op, b_op = scratch_x;
   if (pointwise) {
     a_op = pointwise_operand(rec, gy, g.cout, pointwise_stride(), scratch_gy);
     b_op = pointwise_operand(rec, x, g.cin, pointwise_stride(), scratch_x);
   } else {
     const BufferRange r = x.range();
     if (!(unchanged && r.buffer == x_layout_of.buffer && r.offset == x_layout_of.offset && r.size == x_layout_of.size)) lay_out_x(rec, x);
+    a_op = scratch_gy.slice(0, gy_dense_layout.floats());
     regrid(rec, gy_dense_layout, gy, a_op);
   }
   const bool tx = texel();
