@@ -258,7 +258,7 @@ struct Conv::Impl {
   void compact_columns(Pass& pass, const Layout& l, const Axes& lo, const Axes& box) const;
   void finish(Pass& pass, Layout& b_layout);
   void merge_phases(std::vector<Pass>& phases, Layout& b_layout);
-  bool plan_scatter(int64_t gathered);
+  bool plan_scatter(int64_t limit);
   void plan_forward_reach(const Layout& X);
   bool plan_point_columns();
   void plan_pointwise(Pass& pass, int64_t M, int64_t K);
@@ -394,11 +394,17 @@ void Conv::Impl::plan() {
     }
     bwd.push_back(std::move(pass));
   }
-  int64_t gathered = 0;  // the weights the stride phases gather
+  // The scatter instead of the stride phases where its cols is no larger than the weights they
+  // gather; at stride 1, one phase, where cols is no larger than gy's layout (one of its four
+  // shifted copies): the paper's first layer (3 channels) has 27 x 228^2 floats of cols against
+  // 64 x 230 x 232 a copy, and its backward-data went from 32.6-34.1 to 8.3-8.5 ms
+  // (bench/RESULTS.md). Not for a kernel of one tap, whose cols would be gx itself: linear
+  // layers' (1x1 grids) backward-data ran slower through col2im.
+  int64_t gathered = 0;
   for (const Pass& q : bwd) gathered += q.M * q.lda;
   if (pointwise)
     plan_pointwise(bwd.front(), G.cin, G.cout);
-  else if (phases > 1 && plan_scatter(gathered))
+  else if (plan_scatter(phases > 1 ? gathered : taps > 1 ? Y.len : 0))
     bwd.clear(), bwd_zero_first = false;
   else
     merge_phases(bwd, Y);
@@ -518,12 +524,14 @@ Tensor Conv::Impl::pointwise_operand(Recorder& rec, const Tensor& t, int64_t cha
 // without padding or phases, then col2im.comp adds up each input's taps. The MACs are those of
 // the stride phases (they multiply the padding of small grids, the scatter computes the taps
 // that fall outside the input); the intermediate is cols instead of the gathered weights, so
-// a strided pass takes the scatter when cols is no larger than those. The decoder's transposed
+// a strided pass takes the scatter when cols is no larger than those (`limit`; plan() says
+// where a pass of stride 1 takes it). At batch 1 on a grid of whole texels gy's layout is gy
+// itself, read where it lies (eq_backward()). The decoder's transposed
 // convolution from 2^3 does (0.8 M floats of cols against 1 M of weights: its forward went from
 // 20.0-20.6 to 15.2-17.1 ms, bench/RESULTS.md), the one from 4^3 does not (6.3 M against 0.5 M:
 // 49 against 58 ms), and the paper decoder's first layer, whose gathered weights could not be
 // bound at all, runs.
-bool Conv::Impl::plan_scatter(int64_t gathered) {
+bool Conv::Impl::plan_scatter(int64_t limit) {
   const Geometry& G = g;
   const int64_t taps = prod(G.k);
   Layout& S = scatter_layout;
@@ -535,7 +543,7 @@ bool Conv::Impl::plan_scatter(int64_t gathered) {
   // col2im.comp takes dilation 1 and reads cols through one texel view.
   const bool fits = G.d[0] == 1 && G.d[1] == 1 && G.d[2] == 1 && uint64_t(M * N) <= ctx.profile().max_texel_buffer_elements &&
                     M * N * 4 <= int64_t(64) << 20;
-  if (!fits || M * N > gathered) return false;
+  if (!fits || M * N > limit) return false;
   Pass& P = scatter;
   P.M = M, P.K = G.cout, P.N = N, P.lda = round4(P.K);
   P.trans_b = false, P.grid = false;  // C dense: col2im reads it in the layout of B
@@ -943,8 +951,11 @@ void Conv::Impl::eq_backward(Recorder& rec, const Tensor& gy, const Tensor& w, c
     fill(rec, gx, 0.0f);
   }
   if (use_scatter) {
-    regrid(rec, scatter_layout, gy, scratch_gy);
-    run(rec, scatter, w, scratch_gy, scratch_cols, Tensor(), 0.0f);
+    // At batch 1 on a grid of whole texels the scatter's layout is gy itself.
+    const bool as_is = g.batch == 1 && !scatter_layout.interleave && scatter_layout.g3() % 4 == 0 &&
+                       aligned_arg(gy, Access::Read, BindingKind::Texel).offset % 4 == 0;
+    if (!as_is) regrid(rec, scatter_layout, gy, scratch_gy);
+    run(rec, scatter, w, as_is ? gy : scratch_gy, scratch_cols, Tensor(), 0.0f);
     col2im(rec, gx, bias);
     return;
   }

@@ -98,6 +98,11 @@ const Case kCases[] = {
     {ConvSpec::conv_transpose3d(4, 2, 1), {1, 1030, 2, 2, 2}, 2, true},
     {ConvSpec::conv_transpose3d(4, 2, 1), {1, 20, 2, 2, 2}, 17, true},
     {ConvSpec::conv2d(3, 2, 1), {1, 4, 8, 8}, 300, true},  // a scatter's A stored K x M, K = 300 (lanes along K from 256)
+    // Stride 1 with few input channels against many outputs, as the paper's first layer: a
+    // scatter, gy read where it lies at batch 1 on a grid of whole texels, laid out otherwise.
+    {ConvSpec::conv2d(3, 1, 1), {1, 3, 12, 12}, 64, true},
+    {ConvSpec::conv2d(3, 1, 1), {2, 3, 12, 12}, 64, true},
+    {ConvSpec::conv2d(3, 1, 1), {1, 3, 11, 9}, 64, false},
     // Pointwise on grids of whole texels: x and gy read where they lie (conv.cpp's
     // plan_pointwise()), channels that are not whole texels, a batch past a block's columns.
     // (The weight pass: gy copied to x's sample stride, x to gy's, neither.)
@@ -106,9 +111,8 @@ const Case kCases[] = {
     {ConvSpec::conv2d(1), {4, 6, 2, 6}, 6, true},
     {ConvSpec::conv2d(1), {1, 37, 8, 8}, 9, true},
     // Forwards whose column groups are stored as vec4s (rows of outputs of whole texels, not
-    // interleaved), through x's layout and by output points.
+    // interleaved), through x's layout here and by output points in 1x3x12x12 -> 64 above.
     {ConvSpec::conv2d(3, 1, 1), {2, 5, 6, 8}, 7, true},
-    {ConvSpec::conv2d(3, 1, 1), {1, 3, 12, 12}, 64, true},
     // Products of 33-64 columns and many rows (texel_block()'s 64-column block): batch 1 on a
     // 7^2 grid, a scatter from 4^3.
     {ConvSpec::conv2d(3, 1, 1), {1, 8, 7, 7}, 20, true},
@@ -134,6 +138,7 @@ TEST_CASE("Convolutions read and write views at any offset", "[kernels][conv]") 
       check_conv(ConvSpec::conv3d(3, 1, 1), {8, 3, 4, 5, 3}, 4, true, v, offset);  // interleaved
       check_conv(ConvSpec::conv_transpose3d(4, 2, 1), {4, 32, 2, 2, 2}, 6, true, v, offset);  // scatter, weight as A
       check_conv(ConvSpec::conv2d(3, 1, 1), {2, 5, 6, 8}, 7, true, v, offset);  // vec4 stores only on whole texels
+      check_conv(ConvSpec::conv2d(3, 1, 1), {1, 3, 12, 12}, 64, true, v, offset);  // a scatter's gy laid out when not on a texel
       check_conv(ConvSpec::conv2d(1), {3, 6, 4, 6}, 5, true, v, offset);  // pointwise: x and gy copied when not on a texel
       check_conv(ConvSpec::conv_transpose3d(1), {2, 8, 4, 4, 4}, 1, true, v, offset);
     }
