@@ -185,6 +185,9 @@ struct Pass {
   // plan_point_columns()'s forward: a column a start of its own in B's layout, the K steps
   // listed (K_LIST) at offsets from it, A read step by step (gemm_maps.glsl's A_DENSE).
   bool point_columns = false;
+  // A's texel of step j is its j-th (gemm_maps.glsl's A_DENSE): plan_point_columns()'s forward,
+  // and a weight pass that reads gy where it lies (plan()).
+  bool a_dense = false;
   // Each column group is four consecutive elements of C's rows, from an element offset that is
   // a multiple of 4 when C's is: stored as a vec4 through the grid map (plan_pointwise(), and
   // forwards not interleaved whose output rows are whole texels).
@@ -263,7 +266,7 @@ struct Conv::Impl {
   bool plan_point_columns();
   void plan_pointwise(Pass& pass, int64_t M, int64_t K);
   int64_t pointwise_stride() const;
-  Tensor pointwise_operand(Recorder& rec, const Tensor& t, int64_t channels, int64_t stride, const Tensor& scratch) const;
+  Tensor direct_operand(Recorder& rec, const Tensor& t, int64_t channels, int64_t stride, const Tensor& scratch) const;
   std::array<uint32_t, 3> reach_masks() const;
   void col2im(Recorder& rec, const Tensor& gx, const Tensor& bias) const;
   void to_read_units(std::vector<int32_t>& starts, const Layout& b_layout) const;
@@ -443,6 +446,10 @@ void Conv::Impl::plan() {
     // (bench/RESULTS.md).
     if (!interleave && G.out[2] <= 4 && 4 % G.k[2] == 0 && taps % 4 == 0 && G.d[2] == 1)
       wgt.reach = {0, 0, reach_masks()[2]};
+    // At batch 1 with output rows of whole texels the list's step j is texel j of gy itself: A
+    // is gy where it lies (eq_weight()), not its dense layout. The paper's first layer wrote
+    // 3.4 M floats of that layout to read 3.3 M, most of its weight pass (bench/RESULTS.md).
+    if (!pointwise && G.batch == 1 && G.out[2] % 4 == 0) wgt.lda = prod(G.out), wgt.a_dense = true;
   }
   if (pointwise) {  // gy's rows and x's columns where they lie, samples pointwise_stride() apart (eq_weight())
     const int64_t P = prod(G.out), S = pointwise_stride();
@@ -466,7 +473,7 @@ void Conv::Impl::plan() {
   plan_small();
 
   // A pointwise plan lays nothing out: its scratch holds at most a copy of x or gy at the weight
-  // pass's sample stride (pointwise_operand()).
+  // pass's sample stride (direct_operand()).
   const int64_t pointwise_floats = G.batch * pointwise_stride();
   scratch_x = Tensor::empty(ctx, {pointwise ? pointwise_floats : X.floats()});
   if (xc_layout.channels_last) scratch_xc = Tensor::empty(ctx, {xc_layout.floats()});
@@ -509,9 +516,10 @@ void Conv::Impl::plan_pointwise(Pass& pass, int64_t M, int64_t K) {
 // of the two tensors' sample sizes (the smaller is copied so, eq_weight()).
 int64_t Conv::Impl::pointwise_stride() const { return std::max(g.cin, g.cout) * prod(g.out); }
 
-// An operand of a pointwise pass with `channels` channels: t itself where it starts on a whole
-// texel and its samples lie `stride` apart (or it has one), else its copy in `scratch` so laid out.
-Tensor Conv::Impl::pointwise_operand(Recorder& rec, const Tensor& t, int64_t channels, int64_t stride, const Tensor& scratch) const {
+// An operand read where it lies (a pointwise pass's; gy in a batch-1 scatter or weight pass),
+// with `channels` channels on the output grid: t itself where it starts on a whole texel and its
+// samples lie `stride` apart (or it has one), else its copy in `scratch` so laid out.
+Tensor Conv::Impl::direct_operand(Recorder& rec, const Tensor& t, int64_t channels, int64_t stride, const Tensor& scratch) const {
   const int64_t n = channels * prod(g.out);
   if ((g.batch == 1 || n == stride) && aligned_arg(t, Access::Read, BindingKind::Texel).offset % 4 == 0) return t;
   const Tensor c = scratch.slice(0, g.batch * stride);
@@ -622,7 +630,7 @@ bool Conv::Impl::plan_point_columns() {
   }
   Pass P;
   P.M = G.cout, P.K = k_work, P.N = G.batch * points, P.lda = k_work;
-  P.trans_b = true, P.k_list = true, P.point_columns = true;
+  P.trans_b = true, P.k_list = true, P.point_columns = true, P.a_dense = true;
   P.vec4_groups = G.out[2] % 4 == 0;  // four consecutive output points of a row a column group
   // The starts: column (b, o) reads x[b] from grid point o on (the channels-last grid is not
   // split into stride phases: s o there).
@@ -913,7 +921,7 @@ void Conv::Impl::core(Recorder& rec, const std::string& stem, const Pass& pass, 
     const uint32_t c_pairs = c_vec4 && !grid && !t.lanes_k && t.tg % 2 == 0 && push.N % 8 == 0 && push.c_off % 8 == 0 ? 1 : 0;
     spec = {t.wx, t.wy, ta, tb, t.tm, t.tg, 0, grid, bias, il, phased, kl, t.lanes_k ? 1u : 0u, c_vec4, compact(pass) ? 1u : 0u,
             pass.reach[0], pass.reach[1], pass.reach[2], pass.tap_steps, c_pairs, push.beta != 0.0f ? 1u : 0u,
-            pass.point_columns ? 1u : 0u};
+            pass.a_dense ? 1u : 0u};
     rows = t.rows(), cols = t.columns();
   } else {
     spec = {kTiledLocal, kTiledLocal, ta, tb, kTiledBlock, kTiledBlock, kTiledK, grid, bias, il, phased}, rows = cols = kTiledBlock;
@@ -931,7 +939,7 @@ void Conv::Impl::lay_out_x(Recorder& rec, const Tensor& x) const {
 
 void Conv::Impl::eq_forward(Recorder& rec, const Tensor& x, const Tensor& w, const Tensor& bias, const Tensor& y) const {
   if (pointwise) {
-    run(rec, fwd, w, pointwise_operand(rec, x, g.cin, g.cin * prod(g.out), scratch_x), y, bias, 0.0f);
+    run(rec, fwd, w, direct_operand(rec, x, g.cin, g.cin * prod(g.out), scratch_x), y, bias, 0.0f);
     return;
   }
   if (xc_layout.channels_last) {
@@ -952,14 +960,16 @@ void Conv::Impl::eq_backward(Recorder& rec, const Tensor& gy, const Tensor& w, c
   }
   if (use_scatter) {
     // At batch 1 on a grid of whole texels the scatter's layout is gy itself.
-    const bool as_is = g.batch == 1 && !scatter_layout.interleave && scatter_layout.g3() % 4 == 0 &&
-                       aligned_arg(gy, Access::Read, BindingKind::Texel).offset % 4 == 0;
-    if (!as_is) regrid(rec, scatter_layout, gy, scratch_gy);
-    run(rec, scatter, w, as_is ? gy : scratch_gy, scratch_cols, Tensor(), 0.0f);
+    Tensor b = scratch_gy;
+    if (g.batch == 1 && !scatter_layout.interleave && scatter_layout.g3() % 4 == 0)
+      b = direct_operand(rec, gy, g.cout, g.cout * prod(g.out), scratch_gy);
+    else
+      regrid(rec, scatter_layout, gy, scratch_gy);
+    run(rec, scatter, w, b, scratch_cols, Tensor(), 0.0f);
     col2im(rec, gx, bias);
     return;
   }
-  if (pointwise) return run(rec, bwd.front(), w, pointwise_operand(rec, gy, g.cout, g.cout * prod(g.out), scratch_gy), gx, bias, 0.0f);
+  if (pointwise) return run(rec, bwd.front(), w, direct_operand(rec, gy, g.cout, g.cout * prod(g.out), scratch_gy), gx, bias, 0.0f);
   regrid(rec, gy_phase_layout, gy, scratch_gy);
   for (const Pass& pass : bwd) run(rec, pass, w, scratch_gy, gx, bias, 0.0f);
 }
@@ -1043,13 +1053,17 @@ void Conv::Impl::eq_weight(Recorder& rec, const Tensor& x, const Tensor& gy, con
   // both where they lie.
   Tensor a_op, b_op = scratch_x;
   if (pointwise) {
-    a_op = pointwise_operand(rec, gy, g.cout, pointwise_stride(), scratch_gy);
-    b_op = pointwise_operand(rec, x, g.cin, pointwise_stride(), scratch_x);
+    a_op = direct_operand(rec, gy, g.cout, pointwise_stride(), scratch_gy);
+    b_op = direct_operand(rec, x, g.cin, pointwise_stride(), scratch_x);
   } else {
     const BufferRange r = x.range();
     if (!(unchanged && r.buffer == x_layout_of.buffer && r.offset == x_layout_of.offset && r.size == x_layout_of.size)) lay_out_x(rec, x);
-    a_op = scratch_gy.slice(0, gy_dense_layout.floats());
-    regrid(rec, gy_dense_layout, gy, a_op);
+    if (wgt.a_dense) {
+      a_op = direct_operand(rec, gy, g.cout, g.cout * prod(g.out), scratch_gy);
+    } else {
+      a_op = scratch_gy.slice(0, gy_dense_layout.floats());
+      regrid(rec, gy_dense_layout, gy, a_op);
+    }
   }
   const bool tx = texel();
   const BindingKind ab = tx ? BindingKind::Texel : BindingKind::Storage;
