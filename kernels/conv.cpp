@@ -477,7 +477,12 @@ void Conv::Impl::plan() {
   const int64_t pointwise_floats = G.batch * pointwise_stride();
   scratch_x = Tensor::empty(ctx, {pointwise ? pointwise_floats : X.floats()});
   if (xc_layout.channels_last) scratch_xc = Tensor::empty(ctx, {xc_layout.floats()});
-  scratch_gy = Tensor::empty(ctx, {pointwise ? pointwise_floats : std::max({Y.floats(), D.floats(), use_scatter ? scatter_layout.floats() : 0})});
+  // gy's layouts that the passes lay out: the stride phases' (not with the scatter), the
+  // scatter's, and the weight pass's dense one, or with A_DENSE a copy of gy for a view that
+  // does not start on a texel (direct_operand()).
+  const int64_t phase_floats = use_scatter ? 0 : Y.floats(), scatter_floats = use_scatter ? scatter_layout.floats() : 0;
+  const int64_t weight_floats = wgt.a_dense ? G.cout * prod(G.out) : D.floats();
+  scratch_gy = Tensor::empty(ctx, {pointwise ? pointwise_floats : std::max({phase_floats, scatter_floats, weight_floats})});
   int64_t wfloats = fwd.M * fwd.lda;
   for (const Pass& p : bwd) wfloats = std::max(wfloats, p.phases * p.M * p.lda);
   if (use_scatter) wfloats = std::max(wfloats, scatter.M * scatter.lda);  // gathered when M is not whole texels
