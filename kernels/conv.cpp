@@ -94,7 +94,10 @@ TexelBlock texel_block(int64_t M, int64_t N, int64_t K, bool trans_a, uint32_t s
     // scatters from 4^3, its encoder's 1x1 at 8^2), whose 96-column blocks computed a third
     // past N: 19 -> 13 ms for the transposed convolution 512 -> 128, 0.53 -> 0.39 for the 1x1
     // (bench/RESULTS.md). (Two lanes of 32 columns were slower still: rows of A lane by lane.)
-    if (N <= 64) return {8, 4, 32, 2};
+    // Two rows of invocations, 64 rows, for at most 128 rows, so that there are two workgroups
+    // for two cores: the paper's transposed convolution 128 -> 64 from 4^3, whose backward-data
+    // is a product of 128 x 64 over K = 4,096, 3.60-3.76 -> 2.24-2.32 ms.
+    if (N <= 64) return M <= 128 ? TexelBlock{8, 2, 32, 2} : TexelBlock{8, 4, 32, 2};
     const uint32_t tg = 8 * padded(96) <= 7 * padded(128) ? 3u : 4u;
     if (7 * padded(256) <= 8 * padded(32 * tg)) return {8, 1, 32, 8};
     return {8, 4, 32, tg};
