@@ -701,20 +701,22 @@ void Conv::Impl::col2im(Recorder& rec, const Tensor& gx, const Tensor& bias) con
   struct {
     FastDivisor div_x, div_y, div_z, div_c;
     int32_t total, channels, n_cols, g3;
-    int32_t in[3], grid[3], k[3], s[3], p[3];
+    int32_t in[3], grid[3], p[3];
     int32_t cols_off, dst_off, bias_off, batch;
   } p{};
   // Interleaved, an invocation sums four samples: it counts results of groups of four.
   p.total = int32_t(il ? scatter_layout.slots() / 4 * (gx.numel() / g.batch) : gx.numel());
   p.channels = int32_t(g.cin), p.n_cols = int32_t(scatter.N), p.g3 = int32_t(scatter_layout.g3()), p.batch = int32_t(g.batch);
   for (int a = 0; a < 3; ++a)
-    p.in[a] = int32_t(g.in[a]), p.grid[a] = int32_t(g.out[a]), p.k[a] = int32_t(g.k[a]), p.s[a] = int32_t(g.s[a]), p.p[a] = int32_t(g.p[a]);
+    p.in[a] = int32_t(g.in[a]), p.grid[a] = int32_t(g.out[a]), p.p[a] = int32_t(g.p[a]);
   p.cols_off = int32_t(c.offset), p.dst_off = int32_t(d.offset), p.bias_off = int32_t(b.offset);
   p.div_x = fast_divisor(uint32_t(g.in[2])), p.div_y = fast_divisor(uint32_t(g.in[1])), p.div_z = fast_divisor(uint32_t(g.in[0]));
   p.div_c = fast_divisor(uint32_t(g.cin));
   auto grid = grid_1d(ctx, uint64_t(p.total), 256);
   rec.dispatch(pipeline(ctx, "col2im", "col2im", {il ? BindingKind::Texel : BindingKind::TexelScalar, BindingKind::Storage, BindingKind::Storage},
-                        {256, il ? 1u : 0u, bias.defined() ? 1u : 0u}, sizeof p),
+                        {256, il ? 1u : 0u, bias.defined() ? 1u : 0u, uint32_t(g.k[0]), uint32_t(g.k[1]), uint32_t(g.k[2]),
+                         uint32_t(g.s[0]), uint32_t(g.s[1]), uint32_t(g.s[2])},
+                        sizeof p),
                {c.arg, d.arg, b.arg}, p, grid.x, grid.y);
 }
 

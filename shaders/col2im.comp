@@ -10,11 +10,22 @@
 // 4 (b / 4 * g3 + o) + b % 4: then an invocation sums four samples at once, as vec4 texels
 // (one sample per invocation read through storage or R32F texels cost the 2^3 forward about
 // 5 ms of its 19-20; four per vec4 texel, about 1). Per axis the taps are k = r, r + s, ... with
-// r = (i + pad) % s, reaching o = (i + pad) / s - j: no division in the loops.
+// r = (i + pad) % s, reaching o = (i + pad) / s - j. Kernel and stride are specialization
+// constants, so those divisions are shifts and the loops unroll into ceil(k / s) taps an axis,
+// each fetched at a clamped index and selected: llvmpipe divides by a push constant lane by lane
+// and runs loops of per-lane bounds under masks (the paper's transposed convolution 128 -> 64
+// from 4^3 spent 0.78-0.80 ms of its 2.3 here, unrolled 0.30: bench/RESULTS.md).
 #include "common.glsl"
 layout(local_size_x_id = 0) in;
 layout(constant_id = 1) const bool INTERLEAVE = false;
 layout(constant_id = 2) const bool HAS_BIAS = false;
+layout(constant_id = 3) const int KZ = 1;
+layout(constant_id = 4) const int KY = 1;
+layout(constant_id = 5) const int KX = 1;
+layout(constant_id = 6) const int SZ = 1;
+layout(constant_id = 7) const int SY = 1;
+layout(constant_id = 8) const int SX = 1;
+const int TZ = (KZ + SZ - 1) / SZ, TY = (KY + SY - 1) / SY, TX = (KX + SX - 1) / SX;  // taps an axis, at most
 layout(binding = 0) uniform samplerBuffer cols;  // R32F, or RGBA32F with INTERLEAVE
 layout(binding = 1) writeonly buffer Dst { float dst[]; };
 layout(binding = 2) readonly buffer Bias { float bias[]; };
@@ -23,8 +34,6 @@ layout(push_constant) uniform Push {
   int total, channels, n_cols, g3;  // total: results, or with INTERLEAVE results of one sample in four
   int iz, iy, ix;                   // result extent
   int gz, gy, gx;                   // grid of the gradient
-  int kz, ky, kx;
-  int sz, sy, sx;
   int pz, py, px;
   int cols_off, dst_off, bias_off, batch;
 } p;
@@ -36,20 +45,24 @@ void main() {
   const int x = int(f - r1 * uint(p.ix)), y = int(r1 - r2 * uint(p.iy)), z = int(r2 - r3 * uint(p.iz));
   const int c = int(r3 - b * uint(p.channels));  // b: the sample, or with INTERLEAVE the group of four
   const int az = z + p.pz, ay = y + p.py, ax = x + p.px;
-  const int rz = az % p.sz, ry = ay % p.sy, rx = ax % p.sx;
-  const int qz = az / p.sz, qy = ay / p.sy, qx = ax / p.sx;
+  const int rz = az % SZ, ry = ay % SY, rx = ax % SX;
+  const int qz = az / SZ, qy = ay / SY, qx = ax / SX;
   // In texels: INTERLEAVE's rows and points are whole texels.
   const int unit = INTERLEAVE ? 4 : 1;
-  const int row = p.n_cols / unit, base = p.cols_off / unit + c * p.kz * p.ky * p.kx * row + int(b) * p.g3;
+  const int row = p.n_cols / unit, base = p.cols_off / unit + c * KZ * KY * KX * row + int(b) * p.g3;
   vec4 acc = vec4(HAS_BIAS ? bias[p.bias_off + c] : 0.0);
-  for (int kz = rz, oz = qz; kz < p.kz; kz += p.sz, --oz) {
-    if (oz < 0 || oz >= p.gz) continue;
-    for (int ky = ry, oy = qy; ky < p.ky; ky += p.sy, --oy) {
-      if (oy < 0 || oy >= p.gy) continue;
-      for (int kx = rx, ox = qx; kx < p.kx; kx += p.sx, --ox) {
-        if (ox < 0 || ox >= p.gx) continue;
-        const int t = (kz * p.ky + ky) * p.kx + kx, o = (oz * p.gy + oy) * p.gx + ox;
-        acc += texelFetch(cols, base + t * row + o);
+  [[unroll]] for (int jz = 0; jz < TZ; ++jz) {
+    const int kz = rz + jz * SZ, oz = qz - jz;
+    const bool in_z = kz < KZ && oz >= 0 && oz < p.gz;
+    [[unroll]] for (int jy = 0; jy < TY; ++jy) {
+      const int ky = ry + jy * SY, oy = qy - jy;
+      const bool in_y = in_z && ky < KY && oy >= 0 && oy < p.gy;
+      [[unroll]] for (int jx = 0; jx < TX; ++jx) {
+        const int kx = rx + jx * SX, ox = qx - jx;
+        const bool inside = in_y && kx < KX && ox >= 0 && ox < p.gx;
+        const int t = (kz * KY + ky) * KX + kx, o = (oz * p.gy + oy) * p.gx + ox;
+        const vec4 v = texelFetch(cols, inside ? base + t * row + o : base);
+        acc += inside ? v : vec4(0.0);
       }
     }
   }
