@@ -5,7 +5,11 @@
 // on the one implicit-GEMM core of the engine's GEMM (conv_texel / conv_tiled): the input is
 // laid out once, zero-padded and split by stride phase (regrid.comp), so that each tap reads
 // at a constant offset from its output's grid index; no im2col matrix is built. A stride s
-// backward (and a transposed forward) runs as s^dims stride-1 correlations, one per phase.
+// backward (and a transposed forward) runs as s^dims stride-1 correlations, one per phase, or
+// as a scatter: one GEMM into every tap's contribution, summed by col2im.comp (where that
+// intermediate is smaller: strided passes on small grids, and at stride 1 few input channels
+// against many outputs, as the paper's first layer). At batch 1 the scatter and the weight
+// pass read gy where it lies.
 // A pointwise convolution (kernel 1, stride 1, no padding) on grids of whole texels needs no
 // layout: on CPU devices its passes read x and gy where they lie.
 // On CPU devices, a forward whose rows of outputs would leave texels part-empty (rows of 9, a
