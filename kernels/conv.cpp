@@ -270,6 +270,8 @@ struct Conv::Impl {
   void plan_pointwise(Pass& pass, int64_t M, int64_t K);
   int64_t pointwise_stride() const;
   Tensor direct_operand(Recorder& rec, const Tensor& t, int64_t channels, int64_t stride, const Tensor& scratch) const;
+  // gy at its own sample stride (a pointwise backward-data's, a batch-1 scatter's or weight pass's).
+  Tensor gy_as_is(Recorder& rec, const Tensor& gy) const { return direct_operand(rec, gy, g.cout, g.cout * prod(g.out), scratch_gy); }
   std::array<uint32_t, 3> reach_masks() const;
   void col2im(Recorder& rec, const Tensor& gx, const Tensor& bias) const;
   void to_read_units(std::vector<int32_t>& starts, const Layout& b_layout) const;
@@ -972,14 +974,14 @@ void Conv::Impl::eq_backward(Recorder& rec, const Tensor& gy, const Tensor& w, c
     // At batch 1 on a grid of whole texels the scatter's layout is gy itself.
     Tensor b = scratch_gy;
     if (g.batch == 1 && !scatter_layout.interleave && scatter_layout.g3() % 4 == 0)
-      b = direct_operand(rec, gy, g.cout, g.cout * prod(g.out), scratch_gy);
+      b = gy_as_is(rec, gy);
     else
       regrid(rec, scatter_layout, gy, scratch_gy);
     run(rec, scatter, w, b, scratch_cols, Tensor(), 0.0f);
     col2im(rec, gx, bias);
     return;
   }
-  if (pointwise) return run(rec, bwd.front(), w, direct_operand(rec, gy, g.cout, g.cout * prod(g.out), scratch_gy), gx, bias, 0.0f);
+  if (pointwise) return run(rec, bwd.front(), w, gy_as_is(rec, gy), gx, bias, 0.0f);
   regrid(rec, gy_phase_layout, gy, scratch_gy);
   for (const Pass& pass : bwd) run(rec, pass, w, scratch_gy, gx, bias, 0.0f);
 }
@@ -1069,7 +1071,7 @@ void Conv::Impl::eq_weight(Recorder& rec, const Tensor& x, const Tensor& gy, con
     const BufferRange r = x.range();
     if (!(unchanged && r.buffer == x_layout_of.buffer && r.offset == x_layout_of.offset && r.size == x_layout_of.size)) lay_out_x(rec, x);
     if (wgt.a_dense) {
-      a_op = direct_operand(rec, gy, g.cout, g.cout * prod(g.out), scratch_gy);
+      a_op = gy_as_is(rec, gy);
     } else {
       a_op = scratch_gy.slice(0, gy_dense_layout.floats());
       regrid(rec, gy_dense_layout, gy, a_op);
